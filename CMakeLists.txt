@@ -28,6 +28,9 @@ find_package(TBB REQUIRED)  # experiments: parallel runs (run_experiment --jobs)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
 
+# Sanitizer and libFuzzer builds (MERGE_SANITIZE, MERGE_BUILD_FUZZERS).
+include(cmake/MergeHardening.cmake)
+
 # Every target includes from the repository root: #include "models/lane.h".
 set(MERGE_SOURCE_ROOT ${CMAKE_CURRENT_SOURCE_DIR})
 

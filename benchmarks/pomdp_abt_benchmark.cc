@@ -10,14 +10,14 @@
 // the bare time of that many steps (the tree's own cost per model step).
 // Run from a Release build: build/benchmarks/pomdp_abt_benchmark
 
+#include <benchmark/benchmark.h>
+
 #include <algorithm>
 #include <chrono>
 #include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
-
-#include <benchmark/benchmark.h>
 
 #include "planners/pomdp_abt/pomdp_abt_planner.h"
 #include "scenarios/scenario.h"
@@ -43,19 +43,20 @@ const Fixture& Scenario(int index) {
     SimulationSettings settings;  // the paper's period, noise and limits
     // Capture the first observation; an error record ends the run at once.
     Fixture* fixture = slot.get();
-    RunClosedLoop(*slot->scenario, settings,
-                  [fixture](const Observation& observation) {
-                    fixture->first = observation;
-                    ControlDecision decision;
-                    decision.record.status = PlanCallStatus::kError;
-                    decision.record.message = "captured";
-                    return decision;
-                  },
-                  1);
-    slot->context = ScenarioContext{slot->scenario->spec().name, &slot->scenario->road(),
-                                    slot->scenario->target_lane(), settings.control_period,
-                                    settings.limits, slot->scenario->ego_length(),
-                                    slot->scenario->ego_width()};
+    RunClosedLoop(
+        *slot->scenario, settings,
+        [fixture](const Observation& observation) {
+          fixture->first = observation;
+          ControlDecision decision;
+          decision.record.status = PlanCallStatus::kError;
+          decision.record.message = "captured";
+          return decision;
+        },
+        1);
+    slot->context = ScenarioContext{
+        slot->scenario->spec().name, &slot->scenario->road(), slot->scenario->target_lane(),
+        settings.control_period,     settings.limits,         slot->scenario->ego_length(),
+        slot->scenario->ego_width()};
   }
   return *slot;
 }
@@ -72,7 +73,8 @@ double BareModelMs(PomdpAbtPlanner& planner, std::int64_t steps, int depth) {
     model.SampleInitialState(rng, state);
     state.time = model.root_time();
     for (int k = 0; k < depth && done < steps; ++k, ++done) {
-      const int action = static_cast<int>(rng.UniformInt(static_cast<std::uint32_t>(model.NumActions())));
+      const int action =
+          static_cast<int>(rng.UniformInt(static_cast<std::uint32_t>(model.NumActions())));
       reward += model.Step(state, action, rng, next, z).reward;
       std::swap(state, next);
     }
@@ -131,12 +133,13 @@ void BM_BareModelSteps(benchmark::State& state) {
   planner.Reset(1, fixture.context);
   planner.Plan(fixture.first, PlanningBudget{1e9});  // the model now holds the initial belief
   const PomdpAbtParams& params = planner.params();
-  const std::int64_t steps = static_cast<std::int64_t>(params.solver.episodes) * params.solver.depth;
+  const std::int64_t steps =
+      static_cast<std::int64_t>(params.solver.episodes) * params.solver.depth;
   for (auto _ : state) benchmark::DoNotOptimize(BareModelMs(planner, steps, params.solver.depth));
   state.counters["steps"] = static_cast<double>(steps);
-  state.counters["ns_per_step"] = benchmark::Counter(
-      static_cast<double>(steps), benchmark::Counter::kIsIterationInvariantRate |
-                                      benchmark::Counter::kInvert);
+  state.counters["ns_per_step"] =
+      benchmark::Counter(static_cast<double>(steps), benchmark::Counter::kIsIterationInvariantRate |
+                                                         benchmark::Counter::kInvert);
   state.SetLabel(fixture.context.scenario_name);
 }
 BENCHMARK(BM_BareModelSteps)->DenseRange(0, 2)->Unit(benchmark::kMillisecond);

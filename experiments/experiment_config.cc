@@ -41,8 +41,8 @@ struct PlannerFields {
   void Serialize(Archive* a) {
     a->Visit("name", &entry.name, yaml::Required(), yaml::NonEmpty());
     a->Visit("type", &entry.type, yaml::Required(), yaml::NonEmpty());
-    a->Visit("control_period_s", &entry.control_period, yaml::Positive());
-    a->Visit("budget_ms", &entry.budget_ms, yaml::Positive());
+    a->Visit("control_period_s", &entry.control_period, yaml::Positive(), yaml::Finite());
+    a->Visit("budget_ms", &entry.budget_ms, yaml::Positive(), yaml::Finite());
     a->Visit("params", &entry.params);
   }
 };
@@ -87,9 +87,9 @@ struct ConfigFields {
     a->Visit("name", &config->name, yaml::Required(), yaml::NonEmpty());
     a->Visit("seed", &config->seed);
     a->Visit("runs", &config->runs, yaml::Positive());
-    a->Visit("control_period_s", &config->control_period, yaml::Positive());
+    a->Visit("control_period_s", &config->control_period, yaml::Positive(), yaml::Finite());
     a->Visit("sensing_range_m", &config->simulation.sensing_range, yaml::Positive());
-    a->Visit("v_des_mps", &config->simulation.v_des, yaml::Positive());
+    a->Visit("v_des_mps", &config->simulation.v_des, yaml::Positive(), yaml::Finite());
     a->Visit("observation_noise", &noise);
     a->Visit("vehicle_limits", &limits);
     a->Visit("write_traces", &config->write_traces);
@@ -378,12 +378,15 @@ std::vector<PlannerVariant> ExpandVariants(const ExperimentConfig& config) {
   return variants;
 }
 
-ExperimentConfig LoadExperimentConfig(const std::filesystem::path& file) {
+namespace {
+
+ExperimentConfig LoadExperimentDocument(const YAML::Node& document,
+                                        const std::filesystem::path& file) {
   ExperimentConfig config;
   config.file = file;
   ConfigFields fields{&config};
   yaml::YamlLocations locations(file.string());
-  yaml::LoadYamlFile(file, &fields, &locations);
+  yaml::LoadYamlNode(document, "", &locations, &fields);
 
   const std::filesystem::path base = file.parent_path();
   std::set<std::string> scenario_names;
@@ -499,6 +502,18 @@ ExperimentConfig LoadExperimentConfig(const std::filesystem::path& file) {
     }
   }
   return config;
+}
+
+}  // namespace
+
+ExperimentConfig LoadExperimentConfig(const std::filesystem::path& file) {
+  return LoadExperimentDocument(yaml::ParseYamlFile(file), file);
+}
+
+ExperimentConfig ParseExperimentConfig(const std::string& yaml_text,
+                                       const std::filesystem::path& source_file) {
+  return LoadExperimentDocument(yaml::ParseYamlString(yaml_text, source_file.string()),
+                                source_file);
 }
 
 namespace {

@@ -129,6 +129,12 @@ struct ExperimentConfig {
 /// for a scenario file) with file, line and key.
 ExperimentConfig LoadExperimentConfig(const std::filesystem::path& file);
 
+/// As LoadExperimentConfig, from YAML text in memory: `source_file` stands in for the file in
+/// messages and relative scenario paths are taken relative to its folder (the scenario files are
+/// read from disk; the config file itself need not exist).
+ExperimentConfig ParseExperimentConfig(const std::string& yaml_text,
+                                       const std::filesystem::path& source_file);
+
 /// Expands config.sweep over config.planners (LoadExperimentConfig calls it). Throws
 /// yaml::YamlError naming the sweep entry on an invalid combination (duplicate variant names, a
 /// setting value out of range).

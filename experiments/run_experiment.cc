@@ -27,7 +27,9 @@ int main(int argc, char** argv) {
   std::vector<std::string> planners, scenarios;
   int jobs = 0;
   bool progress = false, quiet = false, resume = false, isolate = false, dry_run = false;
-  app.add_option("configs", configs, "experiment configs (YAML)")->required()->check(CLI::ExistingFile);
+  // No CLI::ExistingFile check: a missing config is reported by the config loader, as one
+  // "run_experiment: FILE: cannot open the file" line like every other bad input.
+  app.add_option("configs", configs, "experiment configs (YAML)")->required();
   app.add_option("--out", out, "results folder (default results/<config name>)");
   app.add_option("--runs", runs, "runs per planner variant and scenario (overrides the config)");
   app.add_option("--seed", seed, "experiment seed (overrides the config)");

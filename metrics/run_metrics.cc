@@ -36,6 +36,10 @@ void VisitColumns(Metrics& m, Visitor&& visit) {
   visit("merge_time_s", m.merge_time_s, false);
   visit("merge_position_m", m.merge_position_m, false);
   visit("remaining_lane_m", m.remaining_lane_m, false);
+  visit("mean_accel_before_merge_mps2", m.mean_accel_before_merge_mps2, false);
+  visit("merge_leader_track_id", m.merge_leader_track_id, false);
+  visit("merge_follower_track_id", m.merge_follower_track_id, false);
+  visit("merged_behind_passing_vehicle", m.merged_behind_passing_vehicle, false);
   visit("duration_s", m.duration_s, false);
   // Safety.
   visit("min_ttc_s", m.min_ttc_s, false);
@@ -111,7 +115,9 @@ void ParseValue(std::string_view column, const std::string& text, bool* out) {
 void ParseValue(std::string_view column, const std::string& text, RunOutcome* out) {
   const std::optional<RunOutcome> value = ParseRunOutcome(text);
   if (!value) {
-    ThrowParse(column, text, "an outcome (merged, collision, off_road, not_merged, planner_error)");
+    ThrowParse(column, text,
+               "an outcome (merged, collision, off_road, not_merged, planner_error, "
+               "planner_crash, planner_hang)");
   }
   *out = *value;
 }
@@ -177,13 +183,18 @@ const char* ToString(RunOutcome outcome) {
       return "not_merged";
     case RunOutcome::kPlannerError:
       return "planner_error";
+    case RunOutcome::kPlannerCrash:
+      return "planner_crash";
+    case RunOutcome::kPlannerHang:
+      return "planner_hang";
   }
   return "unknown";
 }
 
 std::optional<RunOutcome> ParseRunOutcome(std::string_view text) {
   for (RunOutcome outcome : {RunOutcome::kMerged, RunOutcome::kCollision, RunOutcome::kOffRoad,
-                             RunOutcome::kNotMerged, RunOutcome::kPlannerError}) {
+                             RunOutcome::kNotMerged, RunOutcome::kPlannerError,
+                             RunOutcome::kPlannerCrash, RunOutcome::kPlannerHang}) {
     if (text == ToString(outcome)) return outcome;
   }
   return std::nullopt;
@@ -318,6 +329,23 @@ RunMetrics ComputeRunMetrics(const SimulationTrace& trace, const MetricsSettings
           m.remaining_lane_m = trace.start_lane_length - ego[k].p;
           break;
         }
+      }
+    }
+    if (m.merge_time_s > 0.0) {
+      m.mean_accel_before_merge_mps2 = (ego[merge_index].v - ego.front().v) / m.merge_time_s;
+    }
+    const EgoSample& at_merge = ego[merge_index];
+    const LaneNeighbors neighbors =
+        NeighborsInLane(at_merge.lane, at_merge.p, at_merge.length, trace.others[merge_index]);
+    m.merge_leader_track_id = neighbors.leader_track_id;
+    m.merge_follower_track_id = neighbors.follower_track_id;
+    if (neighbors.leader_track_id >= 0) {
+      const EgoSample& first = ego.front();
+      const Vec2 forward(std::cos(first.heading), std::sin(first.heading));
+      for (const AgentSample& other : trace.others.front()) {
+        if (other.track_id != neighbors.leader_track_id) continue;
+        m.merged_behind_passing_vehicle =
+            (Vec2(other.x, other.y) - Vec2(first.x, first.y)).dot(forward) < 0.0;
       }
     }
   }

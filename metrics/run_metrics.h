@@ -81,9 +81,20 @@ struct MetricsSettings {
 };
 
 /// How a run ended, by priority (see the file comment).
-enum class RunOutcome { kMerged, kCollision, kOffRoad, kNotMerged, kPlannerError };
+/// kPlannerCrash / kPlannerHang are never computed from a trace: run_experiment --isolate writes
+/// them for a run whose child process crashed or hung (experiments/runner.h); they read back.
+enum class RunOutcome {
+  kMerged,
+  kCollision,
+  kOffRoad,
+  kNotMerged,
+  kPlannerError,
+  kPlannerCrash,
+  kPlannerHang
+};
 
-/// "merged", "collision", "off_road", "not_merged", "planner_error".
+/// "merged", "collision", "off_road", "not_merged", "planner_error", "planner_crash",
+/// "planner_hang".
 const char* ToString(RunOutcome outcome);
 /// Inverse of ToString; nullopt for any other text.
 std::optional<RunOutcome> ParseRunOutcome(std::string_view text);
@@ -113,6 +124,18 @@ struct RunMetrics {
   double merge_position_m = kNaN;
   /// start_lane_length - merge_position_m [m]: lane left at the change; negative if past its end.
   double remaining_lane_m = kNaN;
+  /// (v at the merge sample - v at the first sample) / merge_time_s [m/s^2]: the ego's mean
+  /// longitudinal acceleration before the merge (the time average of dv/dt); NaN if not merged
+  /// or merged at the first sample.
+  double mean_accel_before_merge_mps2 = kNaN;
+  /// Track ids of the leader and the follower in the target lane at the merge sample
+  /// (NeighborsInLane); -1 if not merged or no such vehicle.
+  int merge_leader_track_id = -1;
+  int merge_follower_track_id = -1;
+  /// The leader at the merge was behind the ego at the first sample (its centre's offset along
+  /// the ego's heading was negative): the ego let it pass and merged behind it. False if not
+  /// merged, no leader, or the leader was not yet in the trace at the first sample.
+  bool merged_behind_passing_vehicle = false;
   double duration_s = 0.0;  ///< ego.back().t - ego.front().t
 
   // --- Safety ---

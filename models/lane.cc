@@ -205,7 +205,8 @@ double Lane::HeadingAngle(double p) const {
 }
 
 std::size_t Lane::TableIndex(double p, double* fraction) const {
-  const double scaled = std::clamp(p, 0.0, length_) / kTableStep;
+  // p > 0 is false for NaN: a NaN p reads the table at 0 instead of casting NaN to an index.
+  const double scaled = (p > 0.0 ? std::min(p, length_) : 0.0) / kTableStep;
   std::size_t k = static_cast<std::size_t>(scaled);
   if (k + 1 >= table_position_.size()) k = table_position_.size() - 2;
   *fraction = scaled - static_cast<double>(k);
@@ -289,6 +290,8 @@ LanePoint Lane::Project(const Vec2& xy) const {
 }
 
 LanePoint Lane::ProjectNear(const Vec2& xy, double hint_p, double search_radius) const {
+  // No usable hint (NaN, +-inf) or radius (NaN, negative): search the whole lane.
+  if (!std::isfinite(hint_p) || !(search_radius >= 0.0)) return Project(xy);
   if (!xy.allFinite()) return {std::clamp(hint_p, 0.0, length_), 0.0};
   const double from = std::clamp(hint_p - search_radius, 0.0, length_);
   const double to = std::clamp(hint_p + search_radius, 0.0, length_);

@@ -67,7 +67,8 @@ class Lane {
   double HeadingAngle(double p) const;
 
   // Table lookups (linear interpolation at kTableStep) for hot loops; agree with the exact
-  // versions to well below 1 mm on highway geometry.
+  // versions to well below 1 mm on highway geometry. p is clamped to [0, length]; a NaN p reads
+  // the table at p = 0.
   Vec2 PositionFast(double p) const;
   Vec2 HeadingFast(double p) const;
   double CurvatureFast(double p) const;
@@ -75,9 +76,13 @@ class Lane {
   Vec2 ToGlobalFast(double p, double d) const;
 
   /// epsilon and d together: coarse search over the table, then Newton refinement on the spline.
-  /// Robust for points far from the lane (never NaN); p is clamped to [0, length].
+  /// Robust for points far from the lane (never NaN; finite for |xy| up to 1e300); p is clamped
+  /// to [0, length]. A non-finite xy (NaN or inf component) is not projected: the result is the
+  /// defined value {p = 0, d = 0} (check xy.allFinite() where that matters).
   LanePoint Project(const Vec2& xy) const;
   /// As Project, searching only near hint_p (+- search_radius); for tracking a moving vehicle.
+  /// A non-finite hint_p or a NaN / negative search_radius searches the whole lane (= Project);
+  /// a non-finite xy gives {p = hint_p clamped to [0, length], d = 0}.
   LanePoint ProjectNear(const Vec2& xy, double hint_p, double search_radius = 20.0) const;
   double SignedDistance(const Vec2& xy) const { return Project(xy).d; }
 

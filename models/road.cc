@@ -67,6 +67,10 @@ LanePoint Road::ProjectToNearestLane(const Vec2& xy, int* lane_index) const {
   // among several, the one whose centre is nearest. Otherwise the lane nearest in distance.
   int inside_best = -1, any_best = -1;
   LanePoint inside_point, any_point;
+  if (!xy.allFinite()) {  // documented status: no lane
+    if (lane_index != nullptr) *lane_index = -1;
+    return any_point;
+  }
   double inside_distance = std::numeric_limits<double>::infinity();
   double any_distance = std::numeric_limits<double>::infinity();
   for (const Lane& lane : lanes_) {
@@ -78,7 +82,8 @@ LanePoint Road::ProjectToNearestLane(const Vec2& xy, int* lane_index) const {
       inside_best = lane.index();
       inside_point = point;
     }
-    if (distance < any_distance) {
+    // any_best < 0: a lane even when every distance overflows (|xy| near 1e300).
+    if (any_best < 0 || distance < any_distance) {
       any_distance = distance;
       any_best = lane.index();
       any_point = point;

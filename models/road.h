@@ -50,13 +50,16 @@ class Road {
   /// The neighbour lane on `side` at p into which a change is allowed ("mu has left at p").
   std::optional<int> ChangeTargetAt(int lane, Side side, double p) const;
   /// Maps lane coordinates (p, d) on `lane` into `other`: epsilon_other(lambda_lane(p, d)).
+  /// Never NaN: a non-finite p or d gives {0, 0} (Lane::Project of a non-finite point).
   LanePoint MapToLane(int lane, double p, double d, int other) const;
 
   /// Index of the lane whose lanelet list contains lanelet_id, or nullopt.
   std::optional<int> LaneOfLanelet(std::int64_t lanelet_id) const;
 
   /// The lane whose centreline is nearest to xy among lanes where xy lies within the lane's
-  /// half width (+ margin), or the nearest lane overall if none contains it.
+  /// half width (+ margin), or the nearest lane overall if none contains it. Never NaN: for a
+  /// non-finite xy (or a road without lanes) *lane_index is set to -1 (the status "no lane")
+  /// and {0, 0} is returned.
   LanePoint ProjectToNearestLane(const Vec2& xy, int* lane_index) const;
 
  private:

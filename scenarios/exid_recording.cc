@@ -236,10 +236,26 @@ bool TryParseInteger(std::string_view cell, T* value) {
   return TryParseInteger(trimmed, value);
 }
 
-double ParseDoubleCell(const CsvCursor& csv, std::size_t column, std::string_view cell) {
+// A finite number: from_chars also reads "nan" / "inf", which no exiD value column may hold
+// (positions, sizes, velocities, headings, meta values); `allow_non_finite` admits them where
+// pandas may write them (the lead* columns: inf when the relative speed is zero).
+double ParseDoubleCell(const CsvCursor& csv, std::size_t column, std::string_view cell,
+                       bool allow_non_finite = false) {
   double value = 0.0;
   if (!TryParseDouble(cell, &value)) {
     csv.FailCell(column, fmt::format("expected a number, got {}", Quote(cell)));
+  }
+  if (!allow_non_finite && !std::isfinite(value)) {
+    csv.FailCell(column, fmt::format("expected a finite number, got {}", Quote(cell)));
+  }
+  return value;
+}
+
+// A size (width, length): finite and > 0.
+double ParseSizeCell(const CsvCursor& csv, std::size_t column, std::string_view cell) {
+  const double value = ParseDoubleCell(csv, column, cell);
+  if (!(value > 0.0)) {
+    csv.FailCell(column, fmt::format("expected a size > 0 [m], got {}", Quote(cell)));
   }
   return value;
 }
@@ -265,13 +281,13 @@ void ParseListCell(const CsvCursor& csv, std::size_t column, std::string_view ce
       T value{};
       bool ok = false;
       if constexpr (std::is_floating_point_v<T>) {
-        ok = TryParseDouble(item, &value);
+        ok = TryParseDouble(item, &value) && std::isfinite(value);
       } else {
         ok = TryParseInteger(item, &value);
       }
       if (!ok) {
         csv.FailCell(column, fmt::format("expected a ';'-separated list of {}, got {} (item {})",
-                                         std::is_floating_point_v<T> ? "numbers" : "integers",
+                                         std::is_floating_point_v<T> ? "finite numbers" : "integers",
                                          Quote(cell), Quote(item)));
       }
       out->values.push_back(value);
@@ -291,9 +307,9 @@ struct TracksMetaWithLines {
   std::vector<std::size_t> lines;  // line of each entry of `tracks`
 };
 
-TracksMetaWithLines ReadTracksMetaWithLines(const fs::path& file, int expected_recording_id) {
-  const MappedFile mapped(file);
-  CsvCursor csv(mapped.text(), file.string());
+TracksMetaWithLines ParseTracksMetaWithLines(std::string_view text, const std::string& file_name,
+                                             int expected_recording_id) {
+  CsvCursor csv(text, file_name);
   const int c_recording = csv.Require("recordingId");
   const int c_track = csv.Require("trackId");
   const int c_initial = csv.Require("initialFrame");
@@ -316,9 +332,16 @@ TracksMetaWithLines ReadTracksMetaWithLines(const fs::path& file, int expected_r
     meta.initial_frame = ParseIntCell(csv, c_initial, f[c_initial]);
     meta.final_frame = ParseIntCell(csv, c_final, f[c_final]);
     meta.num_frames = ParseIntCell(csv, c_num, f[c_num]);
-    meta.width = ParseDoubleCell(csv, c_width, f[c_width]);
-    meta.length = ParseDoubleCell(csv, c_length, f[c_length]);
+    meta.width = ParseSizeCell(csv, c_width, f[c_width]);
+    meta.length = ParseSizeCell(csv, c_length, f[c_length]);
     meta.class_name = std::string(Trim(f[c_class]));
+    for (const auto& [column, frame] : {std::pair{c_initial, meta.initial_frame},
+                                        std::pair{c_final, meta.final_frame}}) {
+      if (frame < 0 || frame > kMaxFrame) {
+        csv.FailCell(column, fmt::format("expected a frame number in [0, {}], got {}", kMaxFrame,
+                                         frame));
+      }
+    }
     if (meta.final_frame < meta.initial_frame) {
       csv.FailCell(c_final, fmt::format("expected a frame >= initialFrame {}, got {}",
                                         meta.initial_frame, meta.final_frame));
@@ -645,7 +668,12 @@ Recording::Recording(RecordingMeta meta, std::vector<TrackMeta> tracks, TrackCol
   }
 
   // Frame index (CSR): rows present at each frame, in track order.
-  const std::size_t num_frames = static_cast<std::size_t>(last_frame_ - first_frame_ + 1);
+  const std::int64_t frame_span = std::int64_t{last_frame_} - first_frame_ + 1;
+  if (frame_span > std::int64_t{kMaxFrame} + 1) {
+    fail(fmt::format("frames {}..{} span more than kMaxFrame + 1 = {} frames", first_frame_,
+                     last_frame_, kMaxFrame + 1));
+  }
+  const std::size_t num_frames = static_cast<std::size_t>(frame_span);
   frame_offsets_.assign(num_frames + 1, 0);
   for (int f : rows_.frame) ++frame_offsets_[f - first_frame_ + 1];
   for (std::size_t i = 1; i < frame_offsets_.size(); ++i) frame_offsets_[i] += frame_offsets_[i - 1];
@@ -770,7 +798,11 @@ DatasetRecording LocateRecording(const fs::path& dataset_root, int recording_id)
 
 RecordingMeta ReadRecordingMeta(const fs::path& file) {
   const MappedFile mapped(file);
-  CsvCursor csv(mapped.text(), file.string());
+  return ParseRecordingMeta(mapped.text(), file.string());
+}
+
+RecordingMeta ParseRecordingMeta(std::string_view text, const std::string& source_name) {
+  CsvCursor csv(text, source_name);
   const int c_recording = csv.Require("recordingId");
   const int c_location = csv.Require("locationId");
   const int c_frame_rate = csv.Require("frameRate");
@@ -817,7 +849,13 @@ RecordingMeta ReadRecordingMeta(const fs::path& file) {
 }
 
 std::vector<TrackMeta> ReadTracksMeta(const fs::path& file, int expected_recording_id) {
-  return ReadTracksMetaWithLines(file, expected_recording_id).tracks;
+  const MappedFile mapped(file);
+  return ParseTracksMetaWithLines(mapped.text(), file.string(), expected_recording_id).tracks;
+}
+
+std::vector<TrackMeta> ParseTracksMeta(std::string_view text, const std::string& source_name,
+                                       int expected_recording_id) {
+  return ParseTracksMetaWithLines(text, source_name, expected_recording_id).tracks;
 }
 
 namespace {
@@ -829,6 +867,7 @@ enum class Sink : std::uint8_t {
   kInt,         // integer, required
   kId,          // integer, empty -> -1
   kDouble,      // number, required
+  kSize,        // number > 0, required (width, length)
   kDoubleOrNan, // number, empty -> NaN
   kHeading,     // degrees -> radians
   kListDouble,
@@ -857,13 +896,22 @@ struct TrackParseState {
 }  // namespace
 
 Recording ReadRecording(const RecordingFiles& files) {
-  RecordingMeta meta = ReadRecordingMeta(files.recording_meta);
-  TracksMetaWithLines tracks_meta = ReadTracksMetaWithLines(files.tracks_meta, meta.recording_id);
-  const std::string meta_name = FileName(files.tracks_meta.string());
+  const MappedFile recording_meta(files.recording_meta);
+  const MappedFile tracks_meta(files.tracks_meta);
+  const MappedFile tracks(files.tracks);
+  return ParseRecording({recording_meta.text(), tracks_meta.text(), tracks.text(),
+                         files.recording_meta.string(), files.tracks_meta.string(),
+                         files.tracks.string()});
+}
 
-  const MappedFile mapped(files.tracks);
-  const std::string_view text = mapped.text();
-  CsvCursor csv(text, files.tracks.string());
+Recording ParseRecording(const RecordingTexts& texts) {
+  RecordingMeta meta = ParseRecordingMeta(texts.recording_meta, texts.recording_meta_name);
+  TracksMetaWithLines tracks_meta =
+      ParseTracksMetaWithLines(texts.tracks_meta, texts.tracks_meta_name, meta.recording_id);
+  const std::string meta_name = FileName(texts.tracks_meta_name);
+
+  const std::string_view text = texts.tracks;
+  CsvCursor csv(text, texts.tracks_name);
   TrackColumns rows;
   const std::size_t expected_rows =
       static_cast<std::size_t>(std::count(text.begin(), text.end(), '\n'));
@@ -893,8 +941,8 @@ Recording ReadRecording(const RecordingFiles& files) {
   bind("xCenter", Sink::kDouble, &rows.x_center);
   bind("yCenter", Sink::kDouble, &rows.y_center);
   bind("heading", Sink::kHeading, &rows.heading);
-  bind("width", Sink::kDouble, &rows.width);
-  bind("length", Sink::kDouble, &rows.length);
+  bind("width", Sink::kSize, &rows.width);
+  bind("length", Sink::kSize, &rows.length);
   bind("xVelocity", Sink::kDouble, &rows.x_velocity);
   bind("yVelocity", Sink::kDouble, &rows.y_velocity);
   bind("xAcceleration", Sink::kDouble, &rows.x_acceleration);
@@ -962,7 +1010,7 @@ Recording ReadRecording(const RecordingFiles& files) {
           const int id = ParseIntCell(csv, c, cell);
           if (id != recording_id) {
             csv.FailCell(c, fmt::format("expected {} (recordingId of {}), got {}", recording_id,
-                                        FileName(files.recording_meta.string()), Quote(cell)));
+                                        FileName(texts.recording_meta_name), Quote(cell)));
           }
           break;
         }
@@ -975,9 +1023,12 @@ Recording ReadRecording(const RecordingFiles& files) {
         case Sink::kDouble:
           s.doubles->push_back(ParseDoubleCell(csv, c, cell));
           break;
+        case Sink::kSize:
+          s.doubles->push_back(ParseSizeCell(csv, c, cell));
+          break;
         case Sink::kDoubleOrNan:
           s.doubles->push_back(Trim(cell).empty() ? std::numeric_limits<double>::quiet_NaN()
-                                                  : ParseDoubleCell(csv, c, cell));
+                                                  : ParseDoubleCell(csv, c, cell, true));
           break;
         case Sink::kHeading:
           s.doubles->push_back(yaml::DegreesToRadians(ParseDoubleCell(csv, c, cell)));
@@ -997,6 +1048,10 @@ Recording ReadRecording(const RecordingFiles& files) {
     // Row-level checks: the track exists and its frames increase.
     const int track_id = rows.track_id.back();
     const int frame = rows.frame.back();
+    if (frame < 0 || frame > kMaxFrame) {
+      csv.FailCell(c_frame, fmt::format("expected a frame number in [0, {}], got {}", kMaxFrame,
+                                        frame));
+    }
     if (track_id != last_track_id) {
       last_track_index = find_track(track_id);
       last_track_id = track_id;
@@ -1020,12 +1075,12 @@ Recording ReadRecording(const RecordingFiles& files) {
   }
 
   // Track-level checks against tracksMeta.
-  const std::string tracks_name = FileName(files.tracks.string());
+  const std::string tracks_name = FileName(texts.tracks_name);
   for (std::size_t i = 0; i < metas.size(); ++i) {
     const TrackMeta& m = metas[i];
     const TrackParseState& t = state[i];
     if (!t.seen) {
-      throw RecordingFormatError(files.tracks_meta.string(), tracks_meta.lines[i], "trackId",
+      throw RecordingFormatError(texts.tracks_meta_name, tracks_meta.lines[i], "trackId",
                                  fmt::format("track {} has no rows in {}", m.track_id,
                                              tracks_name));
     }
@@ -1043,7 +1098,7 @@ Recording ReadRecording(const RecordingFiles& files) {
     }
     if (t.rows != static_cast<std::size_t>(m.num_frames)) {
       throw RecordingFormatError(
-          files.tracks_meta.string(), tracks_meta.lines[i], "numFrames",
+          texts.tracks_meta_name, tracks_meta.lines[i], "numFrames",
           fmt::format("track {} has numFrames {}, but {} has {} rows for it", m.track_id,
                       m.num_frames, tracks_name, t.rows));
     }

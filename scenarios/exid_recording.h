@@ -24,6 +24,8 @@
 // latLaneCenterOffset, laneWidth, lonLaneletPos and laneletLength (joined by ';'), and
 // leftAlongsideId / rightAlongsideId list every vehicle alongside (the dataset's own tools read
 // those two as lists as well). Empty id cells read as -1; an empty list cell is an empty list.
+// Values must be finite ("nan", "inf" are errors) except in leadDHW, leadDV, leadTHW, leadTTC
+// (empty reads as NaN, "inf" as such); width and length (tracks and tracksMeta) must be > 0.
 //
 // Loading is one pass over the memory-mapped file (std::from_chars, no allocation per cell): one
 // million rows (200 MB) load in about 2 s of CPU time (benchmarks/recording_benchmark.cc).
@@ -82,6 +84,10 @@ enum class ObjectClass { kCar, kVan, kTruck, kBus, kTrailer, kMotorcycle, kBicyc
 
 /// "car" -> kCar, ...; anything unknown -> kOther.
 ObjectClass ParseObjectClass(std::string_view name);
+
+/// The largest frame number the reader accepts (frames count from 0; 111 h at 25 Hz). It bounds
+/// the memory of Recording's frame index (4 bytes per frame of the recording's span).
+inline constexpr int kMaxFrame = 10'000'000;
 
 /// XX_tracksMeta.csv, one per track.
 struct TrackMeta {
@@ -201,7 +207,8 @@ class Recording {
   /// Assembles a recording (reader, synthetic generator, tests). Rows may come in any track
   /// order; they are grouped by track here. Throws std::invalid_argument if a row names a track
   /// missing from `tracks`, a track id repeats, frames within a track do not strictly increase,
-  /// or a track's rows disagree with its initial_frame / final_frame / num_frames.
+  /// or a track's rows disagree with its initial_frame / final_frame / num_frames, or the frames
+  /// of all tracks span more than kMaxFrame + 1 frames.
   /// `has_odr_columns` says whether the file has (and the writer writes) the odr* columns.
   Recording(RecordingMeta meta, std::vector<TrackMeta> tracks, TrackColumns rows,
             bool has_odr_columns = true);
@@ -297,12 +304,31 @@ RecordingMeta ReadRecordingMeta(const std::filesystem::path& file);
 std::vector<TrackMeta> ReadTracksMeta(const std::filesystem::path& file,
                                       int expected_recording_id = -1);
 /// Reads all three files and cross-checks them: every row's recordingId matches the meta, every
-/// track of tracks.csv is in tracksMeta and vice versa, frames strictly increase within a track,
-/// and each track's first/last frame and row count match tracksMeta. Throws
+/// track of tracks.csv is in tracksMeta and vice versa, frames are in [0, kMaxFrame] and strictly
+/// increase within a track, and each track's first/last frame and row count match tracksMeta. Throws
 /// RecordingFormatError naming the file, line and column.
 Recording ReadRecording(const RecordingFiles& files);
 /// ReadRecording(RecordingFilesIn(data_folder, recording_id)).
 Recording ReadRecording(const std::filesystem::path& data_folder, int recording_id);
+
+/// The texts of a recording's three CSV files in memory (ParseRecording), each with the name that
+/// stands in for its file in error messages.
+struct RecordingTexts {
+  std::string_view recording_meta;
+  std::string_view tracks_meta;
+  std::string_view tracks;
+  std::string recording_meta_name = "recordingMeta.csv";
+  std::string tracks_meta_name = "tracksMeta.csv";
+  std::string tracks_name = "tracks.csv";
+};
+/// As ReadRecordingMeta, from the file's text; `source_name` stands in for the file name.
+RecordingMeta ParseRecordingMeta(std::string_view text, const std::string& source_name);
+/// As ReadTracksMeta, from the file's text; `source_name` stands in for the file name.
+std::vector<TrackMeta> ParseTracksMeta(std::string_view text, const std::string& source_name,
+                                       int expected_recording_id = -1);
+/// As ReadRecording, from the three files' texts (the same parser; ReadRecording maps the files
+/// and calls this).
+Recording ParseRecording(const RecordingTexts& texts);
 
 // ---- Writing -----------------------------------------------------------------------------------
 

@@ -18,6 +18,15 @@ struct ChangeDirections {
   bool to_right = false;
 };
 
+// The longest lane BuildRoad accepts [m]: far more than any recorded motorway section.
+constexpr double kMaxLaneLength = 50000.0;
+
+double PolylineLength(const std::vector<Vec2>& points) {
+  double length = 0.0;
+  for (std::size_t i = 1; i < points.size(); ++i) length += (points[i] - points[i - 1]).norm();
+  return length;
+}
+
 bool IsYes(const std::string& value) { return value == "yes" || value == "true" || value == "1"; }
 
 ChangeDirections WayChangeDirections(const MapWay& way) {
@@ -163,10 +172,25 @@ Road BuildRoad(const Lanelet2Map& map) {
   for (std::size_t index = 0; index < chains.size(); ++index) {
     const std::vector<std::int64_t>& chain = chains[index];
     std::vector<std::vector<Vec2>> left_chains, right_chains;
+    double lane_length = 0.0;
+    std::pair<double, std::int64_t> longest_bound{0.0, chain.front()};  // [m], lanelet
     for (std::int64_t id : chain) {
       left_chains.push_back(map.LeftBound(id));
       right_chains.push_back(map.RightBound(id));
       lane_of[id] = static_cast<int>(index);
+      const double bound = std::max(PolylineLength(left_chains.back()),
+                                    PolylineLength(right_chains.back()));
+      lane_length += bound;
+      longest_bound = std::max(longest_bound, std::make_pair(bound, id));
+    }
+    // The lane model samples its centreline every few centimetres: a node misplaced by hundreds
+    // of kilometres would take minutes and gigabytes, so such a map is rejected here.
+    if (!(lane_length <= kMaxLaneLength)) {
+      throw MapError(fmt::format(
+          "{}: lane {} (lanelet relations {}) is {:.1f} km long, more than the {:.0f} km a lane "
+          "may span; lanelet relation {} has a {:.1f} km bound (a node far off the road?)",
+          map.source, index, JoinIds(chain), lane_length / 1000.0, kMaxLaneLength / 1000.0,
+          longest_bound.second, longest_bound.first / 1000.0));
     }
     try {
       lanes.emplace_back(static_cast<int>(index), std::move(left_chains), std::move(right_chains),

@@ -57,7 +57,8 @@ std::vector<std::vector<std::int64_t>> BuildLaneChains(const Lanelet2Map& map,
 bool LaneChangeAllowed(const Lanelet2Map& map, std::int64_t lanelet_id, Side side);
 
 /// The road of a map. Throws MapError (naming the map and the lanelets) if a lane cannot be
-/// built (e.g. a bound collapses to a single point) or a speed_limit tag is malformed.
+/// built (e.g. a bound collapses to a single point), is longer than 50 km (a misplaced node) or a
+/// speed_limit tag is malformed.
 Road BuildRoad(const Lanelet2Map& map);
 
 /// A loaded map: the raw lanelet2 structure (ids, tags) and the road built from it.

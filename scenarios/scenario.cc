@@ -11,12 +11,13 @@ namespace merge {
 
 namespace fs = std::filesystem;
 
-ScenarioSpec LoadScenario(const fs::path& yaml_file) {
+namespace {
+
+ScenarioSpec LoadScenarioDocument(YAML::Node document, const fs::path& yaml_file) {
   ScenarioSpec spec;
   yaml::YamlLocations where(yaml_file.string());
   // The optional `traffic` override is taken out before the strict read of the other keys and
   // validated against the default traffic settings.
-  YAML::Node document = yaml::ParseYamlFile(yaml_file);
   if (document.IsMap()) {
     for (auto it = document.begin(); it != document.end(); ++it) {
       if (!it->first.IsScalar() || it->first.Scalar() != "traffic") continue;
@@ -88,6 +89,16 @@ ScenarioSpec LoadScenario(const fs::path& yaml_file) {
   }
   spec.dataset_dir = root;
   return spec;
+}
+
+}  // namespace
+
+ScenarioSpec LoadScenario(const fs::path& yaml_file) {
+  return LoadScenarioDocument(yaml::ParseYamlFile(yaml_file), yaml_file);
+}
+
+ScenarioSpec ParseScenario(const std::string& yaml_text, const fs::path& source_file) {
+  return LoadScenarioDocument(yaml::ParseYamlString(yaml_text, source_file.string()), source_file);
 }
 
 }  // namespace merge

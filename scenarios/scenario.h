@@ -60,7 +60,7 @@ struct ScenarioSpec {
     a->Visit("recording_id", &recording_id, yaml::Required(), yaml::NonNegative());
     a->Visit("ego_track_id", &ego_track_id, yaml::Required(), yaml::NonNegative());
     a->Visit("start_frame", &start_frame, yaml::Required(), yaml::NonNegative());
-    a->Visit("duration_s", &duration_s, yaml::Required(), yaml::Positive());
+    a->Visit("duration_s", &duration_s, yaml::Required(), yaml::Positive(), yaml::Finite());
     a->Visit("target_lanelet_id", &target_lanelet_id, yaml::Required());
   }
 };
@@ -73,5 +73,9 @@ struct ScenarioSpec {
 /// wrong types and each failed check; errors inside the dataset's CSV files surface as
 /// RecordingFormatError. target_lanelet_id is checked against the map by the simulator.
 ScenarioSpec LoadScenario(const std::filesystem::path& yaml_file);
+
+/// As LoadScenario, from YAML text in memory: `source_file` stands in for the file in messages
+/// and a relative dataset_dir is taken relative to its folder (the file itself need not exist).
+ScenarioSpec ParseScenario(const std::string& yaml_text, const std::filesystem::path& source_file);
 
 }  // namespace merge

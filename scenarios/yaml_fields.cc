@@ -71,8 +71,16 @@ std::string FormatDegrees(double radians) {
 // ---- YamlLocations -----------------------------------------------------------------------------
 
 int YamlLocations::Line(std::string_view key) const {
-  auto it = lines_.find(key);
-  return it == lines_.end() ? 0 : it->second;
+  // A path never recorded itself (e.g. "scenarios[2]", an element of a sequence) takes the line of
+  // the nearest enclosing key that was ("scenarios").
+  while (!key.empty()) {
+    const auto it = lines_.find(key);
+    if (it != lines_.end()) return it->second;
+    const std::size_t cut = key.find_last_of(".[");
+    if (cut == std::string_view::npos) break;
+    key = key.substr(0, cut);
+  }
+  return 0;
 }
 
 void YamlLocations::Fail(std::string_view key, std::string expected, std::string got) const {
@@ -194,6 +202,34 @@ void YamlReader::Fail(const std::string& path, int line, std::string_view expect
 }
 
 void YamlReader::FailMissing(std::string_view key) const {
+  // A required key is often missing because it is misspelt: name a key of this mapping that no
+  // field asked for and that is within a few edits of it (the typo's line then leads).
+  const auto distance = [](std::string_view a, std::string_view b) {
+    std::vector<std::size_t> row(b.size() + 1);
+    for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+    for (std::size_t i = 1; i <= a.size(); ++i) {
+      std::size_t diagonal = row[0];
+      row[0] = i;
+      for (std::size_t j = 1; j <= b.size(); ++j) {
+        const std::size_t above = row[j];
+        row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
+        diagonal = above;
+      }
+    }
+    return row[b.size()];
+  };
+  const std::size_t max_edits = std::max<std::size_t>(2, key.size() / 4);
+  for (std::size_t i = 0; i < entries_.size(); ++i) {
+    const std::string& candidate = entries_[i].first.Scalar();
+    if (visited_[i] || std::find(known_keys_.begin(), known_keys_.end(), candidate) !=
+                           known_keys_.end()) {
+      continue;
+    }
+    if (distance(candidate, key) <= max_edits) {
+      Fail(Path(key), EntryLine(i), "a value (the key is required)",
+           fmt::format("no such key (is '{}' on line {} a misspelling?)", candidate, EntryLine(i)));
+    }
+  }
   Fail(Path(key), mapping_line_, "a value (the key is required)", "no such key");
 }
 

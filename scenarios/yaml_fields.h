@@ -29,6 +29,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <charconv>
+#include <cmath>
 #include <cstdint>
 #include <filesystem>
 #include <limits>
@@ -85,6 +86,8 @@ struct Required {};
 struct Positive {};
 /// Number >= 0.
 struct NonNegative {};
+/// Finite number (rejects .inf, -.inf and .nan; Positive and NonNegative alone admit .inf).
+struct Finite {};
 /// Number in the closed interval [lo, hi].
 struct InRange {
   double lo;
@@ -138,7 +141,8 @@ class YamlLocations {
   explicit YamlLocations(std::string file) : file_(std::move(file)) {}
 
   const std::string& file() const { return file_; }
-  /// 1-based line of the key with dotted path `key` ("a.b.c"); 0 if it was not in the file.
+  /// 1-based line of the key with dotted path `key` ("a.b.c", "a.list[2]"), else of its nearest
+  /// enclosing key that was in the file ("a.list"); 0 if none was.
   int Line(std::string_view key) const;
   /// Throws YamlError(file, Line(key), key, expected, got).
   [[noreturn]] void Fail(std::string_view key, std::string expected, std::string got) const;
@@ -364,7 +368,7 @@ class YamlReader {
       }
       if (empty) Fail(path, line, "a non-empty value", internal::Describe(node));
     } else if constexpr (std::is_same_v<Check, Positive> || std::is_same_v<Check, NonNegative> ||
-                         std::is_same_v<Check, InRange>) {
+                         std::is_same_v<Check, InRange> || std::is_same_v<Check, Finite>) {
       if constexpr (internal::IsVector<T>::value) {
         for (std::size_t i = 0; i < value.size(); ++i) {
           ApplyCheck(check, value[i], node[i], path + "[" + std::to_string(i) + "]", line);
@@ -376,6 +380,8 @@ class YamlReader {
           if (!(v > 0.0)) Fail(path, line, "a number > 0", internal::Describe(node));
         } else if constexpr (std::is_same_v<Check, NonNegative>) {
           if (!(v >= 0.0)) Fail(path, line, "a number >= 0", internal::Describe(node));
+        } else if constexpr (std::is_same_v<Check, Finite>) {
+          if (!std::isfinite(v)) Fail(path, line, "a finite number", internal::Describe(node));
         } else {
           if (!(v >= check.lo && v <= check.hi)) {
             Fail(path, line,

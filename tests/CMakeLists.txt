@@ -17,3 +17,9 @@ merge_add_test_dir(metrics merge::metrics)
 merge_add_test_dir(planners merge::planners)
 merge_add_test_dir(experiments merge::experiments)
 merge_add_test_dir(planners/pomdp_abt/solver merge::abt_solver merge::abt_examples)
+
+# Fuzz inputs: the regression test in every build; the libFuzzer targets with MERGE_BUILD_FUZZERS.
+merge_add_test_dir(fuzz merge::experiments fmt::fmt)
+if(MERGE_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
+endif()

@@ -25,7 +25,8 @@ LaneTables::LaneTables(const Road& road) : road_(&road), num_lanes_(road.num_lan
   projection_.resize(static_cast<std::size_t>(num_lanes_ * num_lanes_));
   for (int from = 0; from < num_lanes_; ++from) {
     const Lane& a = road.lane(from);
-    const std::size_t size = static_cast<std::size_t>(std::floor(a.length() / Lane::kTableStep)) + 2;
+    const std::size_t size =
+        static_cast<std::size_t>(std::floor(a.length() / Lane::kTableStep)) + 2;
     for (int to = 0; to < num_lanes_; ++to) {
       if (to == from) continue;
       const Lane& b = road.lane(to);

@@ -81,6 +81,7 @@ MergingModel::MergingModel(const Road& road, int target_lane, double dt, double 
         "limits (the heuristic divides by sin(dtheta_max))");
   }
   R_steer_ = params_.reward.SteerWeight();
+  search_merges_all_ = std::isinf(params_.observation.threshold);
   ego_box_length_ = ego_length_ + 2.0 * params_.reward.collision_margin;
   ego_box_width_ = ego_width_ + 2.0 * params_.reward.collision_margin;
   sigma_v_des_ = std::sqrt(params_.sigma.v_des_variance);
@@ -208,6 +209,7 @@ void MergingModel::SetVehicles(const MergeMeasurement& measurement) {
     const MeasuredVehicle& vehicle = measurement.vehicles[static_cast<std::size_t>(i)];
     const auto k = static_cast<std::size_t>(i);
     track_ids_[k] = vehicle.track_id;
+    v_des_[k] = params_.idm.v_des;
     lengths_[k] = vehicle.length;
     widths_[k] = vehicle.width;
     // BoxesOverlap's bounding-circle test: (r_a + r_b)^2 <= (L_a^2 + W_a^2 + L_b^2 + W_b^2) / 2.
@@ -230,6 +232,15 @@ bool MergingModel::SameVehicles(const MergeMeasurement& measurement) const {
 void MergingModel::SetMeasurement(const MergeMeasurement& measurement, int time) {
   measurement_ = measurement;
   measurement_time_ = time;
+  const int n = std::min(num_vehicles_, measurement.num_vehicles);
+  for (int i = 0; i < n; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    const MeasuredVehicle& vehicle = measurement.vehicles[k];
+    // The speed along the most probable lane (hypotheses are sorted by probability).
+    v_des_[k] = params_.idm.v_des_from_speed && vehicle.num_hypotheses > 0
+                    ? std::max(1.0, vehicle.hypotheses[0].v)
+                    : params_.idm.v_des;
+  }
 }
 
 void MergingModel::SetRoot(const EgoState& ego, double dtheta, int time) {
@@ -237,8 +248,7 @@ void MergingModel::SetRoot(const EgoState& ego, double dtheta, int time) {
   root_time_ = time;
 }
 
-MergingModel::Observation MergingModel::MakeObservation(
-    const MergeMeasurement& measurement) const {
+MergingModel::Observation MergingModel::MakeObservation(const MergeMeasurement& measurement) const {
   Observation z;
   z.kind = ObservationKind::kMeasured;
   const int n = std::min(measurement.num_vehicles, num_vehicles_);
@@ -380,7 +390,7 @@ void MergingModel::StepOthers(const Ego& ego, const State& state, abt::Rng& rng,
     // eq. IDM with [omega1, omega2] ~ N(0, Sigma)
     const double omega1 = sigma_v_des_ > 0.0 ? sigma_v_des_ * rng.Gaussian() : 0.0;
     const double omega2 = sigma_accel_ > 0.0 ? sigma_accel_ * rng.Gaussian() : 0.0;
-    const double a = idm_.Acceleration(v, v_lead, gap, omega1, omega2);
+    const double a = idm_.Acceleration(v, v_lead, gap, v_des_[i], omega1, omega2);
     // eqs. modelNonEgoFirst..Last with [nu1, nu2] ~ N(0, Q)
     const double nu1 = sigma_q_p_ > 0.0 ? sigma_q_p_ * rng.Gaussian() : 0.0;
     const double nu2 = sigma_q_v_ > 0.0 ? sigma_q_v_ * rng.Gaussian() : 0.0;
@@ -415,8 +425,8 @@ void MergingModel::Observe(const State& state, const Vec2* positions, const Vec2
   }
 }
 
-abt::StepResult MergingModel::Step(const State& state, int action_index, abt::Rng& rng,
-                                   State& next, Observation& observation) {
+abt::StepResult MergingModel::Step(const State& state, int action_index, abt::Rng& rng, State& next,
+                                   Observation& observation) {
   const Action& action = actions_[static_cast<std::size_t>(action_index)];
   const Ego ego = StartEgo(state);
   EgoMotion motion;
@@ -425,19 +435,25 @@ abt::StepResult MergingModel::Step(const State& state, int action_index, abt::Rn
   next.time = state.time + 1;
   StepOthers(ego, state, rng, next);
   observation.kind = updating_ ? ObservationKind::kUpdate : ObservationKind::kSearch;
+  // With one observation edge per action node (search threshold .inf) a search observation is
+  // never read (ObservationDistance returns 0 for two search observations without looking at
+  // them), so its noisy measurement is generated only where it is compared: in the belief
+  // update, or with a finite search threshold. That saves four of the six normal draws per
+  // vehicle and step.
+  const bool observe = updating_ || !search_merges_all_;
   std::array<Vec2, kMaxVehicles> positions;
   std::array<Vec2, kMaxVehicles> headings;
   for (int i = 0; i < num_vehicles_; ++i) {
     const auto k = static_cast<std::size_t>(i);
     const Lane& lane = road_->lane(next.lane[k]);
     positions[k] = lane.PositionFast(next.p[k]);
-    headings[k] = lane.HeadingFast(next.p[k]);
+    if (observe) headings[k] = lane.HeadingFast(next.p[k]);
   }
   const bool crashed = OutOfBounds(ego, action.dtheta) ||
                        CollidesDuring(ego, motion, action.dtheta, state, next, positions.data());
   abt::StepResult result;
   result.reward = RewardOf(ego, action, crashed);
-  Observe(next, positions.data(), headings.data(), rng, observation);
+  if (observe) Observe(next, positions.data(), headings.data(), rng, observation);
   return result;
 }
 
@@ -482,7 +498,8 @@ bool MergingModel::CollidesAt(const Ego& ego, double dtheta, const State& state)
     const Vec2 other = other_lane.PositionFast(state.p[k]);
     if ((other - centre).squaredNorm() > circle_bound_[k]) continue;
     if (!have_box) {
-      ego_box = OrientedBox{centre, HeadingAngle(heading) + dtheta, ego_box_length_, ego_box_width_};
+      ego_box =
+          OrientedBox{centre, HeadingAngle(heading) + dtheta, ego_box_length_, ego_box_width_};
       have_box = true;
     }
     const OrientedBox box{other, HeadingAngle(other_lane.HeadingFast(state.p[k])), lengths_[k],
@@ -522,7 +539,7 @@ bool MergingModel::CollidesDuring(const Ego& ego, const EgoMotion& motion, doubl
       const Vec2 other = other_lane.PositionFast(q);
       if ((other - centre).squaredNorm() > circle_bound_[k]) continue;
       const OrientedBox ego_box{centre, HeadingAngle(heading) + dtheta, ego_box_length_,
-                                  ego_box_width_};
+                                ego_box_width_};
       const OrientedBox box{other, HeadingAngle(other_lane.HeadingFast(q)), lengths_[k],
                             widths_[k]};
       if (BoxesOverlap(ego_box, box)) return true;
@@ -627,14 +644,17 @@ double MergingModel::ObservationDistance(const Observation& a, const Observation
   const bool a_real = a.kind == ObservationKind::kMeasured;
   const bool b_real = b.kind == ObservationKind::kMeasured;
   if (a_real != b_real) {
-    // The real observation against a search edge: never the same (the edge's particles are not
-    // filtered by it); against a particle propagated in the update: 0 within update_threshold_m.
+    // The real observation against a particle propagated in the update: 0 within
+    // update_threshold_m, else +inf. Against a search edge: D with a finite search threshold
+    // (TAPIR's subtree reuse); never the same with .inf, whose edges hold every outcome.
     const Observation& other = a_real ? b : a;
-    if (other.kind != ObservationKind::kUpdate) return kInf;
+    if (other.kind != ObservationKind::kUpdate) {
+      return search_merges_all_ ? kInf : MeasuredDistance(a, b, bound);
+    }
     const double threshold = params_.observation.update_threshold;
     return MeasuredDistance(a, b, threshold) <= threshold ? 0.0 : kInf;
   }
-  if (std::isinf(params_.observation.threshold)) return 0.0;  // one edge per action node
+  if (search_merges_all_) return 0.0;  // one edge per action node
   return MeasuredDistance(a, b, bound);
 }
 

@@ -16,7 +16,9 @@
 //
 // Actions: A = accelerations x heading offsets (Table 1: {-1, -0.5, 0, 0.5, 1} m/s^2 x
 // {-2, -1, -0.5, 0, 0.5, 1, 2} deg), index = i_a * |dthetas| + i_dtheta; each is clamped to the
-// vehicle limits so the model steps what the vehicle executes.
+// vehicle limits so the model steps what the vehicle executes. With actions.keep_target_lane
+// (default; not in the paper, see pomdp_abt_params.h) IsActionAllowed admits, once the ego is in
+// the target lane, only actions whose ego step keeps its centre inside that lane.
 //
 // Transition (Dynamics Model), one step of dt = the planning period (Table 1: 1 s):
 //  - ego: the Frenet point model with lane change, eqs. p_hat, d_hat, modelEgoFirst..Last, exactly
@@ -24,10 +26,12 @@
 //    with the re-projection epsilon/d_nu(lambda_mu(p_hat, d_hat)) on lookup tables (lane_tables.h);
 //  - others: the single-mass model, eqs. modelNonEgoFirst..Last (models/vehicle_models.h's
 //    StepNonEgo, [nu1, nu2] ~ N(0, Q)), with the IDM acceleration of eq. IDM, [omega1, omega2] ~
-//    N(0, Sigma) drawn per vehicle and step. The leader of a vehicle is the nearest vehicle ahead
-//    of it in its own lane (by p); the ego is its leader when the ego is in that lane (mu_0 = mu_i)
-//    ahead of it and nearer than that vehicle. Gaps are bumper to bumper (centre distance minus
-//    half lengths).
+//    N(0, Sigma) drawn per vehicle and step. The desired velocity is Table 1's v_des, or with
+//    idm.v_des_from_speed (default; not in the paper, see pomdp_abt_params.h) the vehicle's
+//    measured speed at the current planning call. The leader of a vehicle is the nearest vehicle
+//    ahead of it in its own lane (by p); the ego is its leader when the ego is in that lane (mu_0 =
+//    mu_i) ahead of it and nearer than that vehicle. Gaps are bumper to bumper (centre distance
+//    minus half lengths).
 //
 // Observation (Observation Model, eq. measurement_model): z_i = [phi_mu(p_i), v_i psi_mu(p_i),
 // psi_mu(p_i)] + zeta, zeta ~ N(0, R), of every other vehicle, generated from the next state.
@@ -51,10 +55,12 @@
 //    keeps those whose observation is within 2 m of the real one (rejection sampling; the
 //    distance returned is 0 for a kept particle and +inf otherwise). The IDM noise Sigma spreads
 //    a one-step prediction by a few decimetres while adjacent lane centres are 3.75 m apart: 2 m
-//    keeps the lane hypotheses apart and accepts the ordinary spread. The real observation is
-//    never mapped onto an existing edge of the search tree (distance +inf): with the search
-//    threshold below, that edge's particles are every outcome of the action, not filtered by the
-//    measurement; so the new root is always made by this update (observation_in_tree = 0).
+//    keeps the lane hypotheses apart and accepts the ordinary spread. With the default search
+//    threshold below the real observation is never mapped onto an existing edge of the search
+//    tree (distance +inf): such an edge holds every outcome of the action, not filtered by the
+//    measurement, so the new root is always made by this update (observation_in_tree = 0). With
+//    a finite search threshold it maps onto the nearest edge within it and that subtree is
+//    reused, as in TAPIR.
 //  - The search (observation.threshold_m = the solver's threshold, default .inf: one edge per
 //    action node, D is not evaluated). Branching on observations inside the search has no
 //    statistical value at Table 1's budget -- 10,000 episodes over 35 actions leave ~285 episodes
@@ -69,8 +75,11 @@
 //    and different seeds chose different accelerations on the same initial belief); with one
 //    edge per action every root action gets episodes of the same lengths (breadth-first growth
 //    under Table 1's large c), and the choice is the same on every seed. The tree still plans on
-//    the belief: every node holds the particles of the episodes through it.
-// No ObservationKey (the search compares nothing; the update compares only n_par candidates).
+//    the belief: every node holds the particles of the episodes through it. (A search
+//    observation is then never read, so Step generates the measurement z only during the belief
+//    update or with a finite threshold.)
+// No ObservationKey: the default search compares nothing, and the update compares each candidate
+// with the one real observation.
 //
 // Reward (Reward Function and Heuristics), R(s, a) on the state s^k and action a^k as the
 // paper's r^k = r_vel(s_0^k) + r_input(a_0^k, Dtheta^k) + r_crash(s^k) + r_change(s^k)
@@ -81,10 +90,16 @@
 //    overlaps another vehicle's (pose phi_mui(p_i), heading psi_mui(p_i)) -- models/collision.h
 //    BoxesOverlap -- or the bounds are exceeded: models/collision.h CheckLaneBounds (the paper's
 //    bound test on a side with no neighbour lane), or the ego is at or past the end of a lane that
-//    ends and is not the target lane (not in the paper: the simulator ends such a run off the road);
-//  - r_change, when mu_0 != mu_des: -R_cst - R_end (1 / t_left + p_0 / l_mu0) - R_dist d_des^2, with
-//    t_left = (l_mu0 - p_0) / v_0 floored at reward.min_time_left_s (not in the paper: keeps the
-//    term finite at the lane's end) and d_des = d_mu_des(lambda_mu0(p_0, d_0));
+//    ends and is not the target lane (not in the paper: the simulator ends such a run off road).
+//    Two additions, not in the paper (pomdp_abt_params.h gives the reasons; crash_substeps: 1 and
+//    collision_margin_m: 0 are the paper's test): the overlap is tested at reward.crash_substeps
+//    instants of the step from s^k (the ego and the others moving linearly in lane coordinates
+//    between s^k and s^k+1; the simulator tests every frame, and a vehicle passing at a few m/s
+//    can overlap the laterally moving ego between two 1 s instants), and the ego's rectangle is
+//    enlarged by reward.collision_margin_m on every side;
+//  - r_change, when mu_0 != mu_des: -R_cst - R_end (1 / t_left + p_0 / l_mu0) - R_dist d_des^2,
+//    with t_left = (l_mu0 - p_0) / v_0 floored at reward.min_time_left_s (not in the paper: keeps
+//    the term finite at the lane's end) and d_des = d_mu_des(lambda_mu0(p_0, d_0));
 //  - -R_center d_0^2.
 // The state's own crash term is in the reward of the step that leaves it; the last state of an
 // episode is valued by the heuristic, which is why the paper's h contains r_crash:
@@ -108,10 +123,9 @@
 //
 // Belief and ego: the ego is known exactly, but the model's one-step ego prediction differs from
 // the executed motion (the simulator integrates the same Frenet model at its frame rate: about
-// a dt^2 / 2 in p). Particles kept in the tree carry the predicted ego; so the model holds the
-// measured ego of the current root (SetRoot) and Step uses it in place of the ego of every
-// root particle (state.time == root time). Episodes then always start from the true ego;
-// reused nodes below the root keep the values of their earlier episodes.
+// a dt^2 / 2 in p). Particles propagated by the belief update carry the predicted ego; so the
+// model holds the measured ego of the current root (SetRoot) and Step uses it in place of the
+// ego of every root particle (state.time == root time): episodes always start from the true ego.
 //
 // Hot path: no heap allocation, no spline evaluation or projection search (lane geometry through
 // Lane::*Fast tables and LaneTables), trigonometry only for the per-action cos/sin (precomputed)
@@ -143,7 +157,12 @@ class FastIdm {
   explicit FastIdm(const IdmParams& params = {});
   /// Equal to IdmAcceleration(v, v_lead, gap, params, omega1, omega2) up to rounding.
   double Acceleration(double v, double v_lead, double gap, double omega1, double omega2) const {
-    const double v0 = std::max(params_.v_des + omega1, kIdmMinDesiredVelocity);
+    return Acceleration(v, v_lead, gap, params_.v_des, omega1, omega2);
+  }
+  /// The same with the desired velocity v_des [m/s] in place of params.v_des.
+  double Acceleration(double v, double v_lead, double gap, double v_des, double omega1,
+                      double omega2) const {
+    const double v0 = std::max(v_des + omega1, kIdmMinDesiredVelocity);
     const double base = std::max(v, 0.0) / v0;
     double free_term;
     if (integer_delta_ > 0) {
@@ -184,8 +203,8 @@ struct LaneHypothesis {
 /// One measured vehicle as the model uses it.
 struct MeasuredVehicle {
   int track_id = -1;
-  double length = 0.0;  ///< [m]
-  double width = 0.0;   ///< [m]
+  double length = 0.0;           ///< [m]
+  double width = 0.0;            ///< [m]
   Vec2 position = Vec2::Zero();  ///< measured centre [m]
   Vec2 velocity = Vec2::Zero();  ///< measured velocity [m/s]
   int num_hypotheses = 0;
@@ -195,7 +214,7 @@ struct MeasuredVehicle {
 /// A planner Observation reduced to what the model needs: the exact ego and the selected
 /// vehicles (the nearest belief.max_vehicles, in ascending track id order) with their lanes.
 struct MergeMeasurement {
-  double time = 0.0;     ///< [s]
+  double time = 0.0;  ///< [s]
   EgoState ego;
   double ego_dtheta = 0.0;  ///< heading offset being held [rad]
   int num_vehicles = 0;
@@ -210,7 +229,7 @@ class MergingModel {
     double v0 = 0.0;      ///< ego speed [m/s]
     double dtheta = 0.0;  ///< heading offset held on arrival [rad]
     std::int32_t lane0 = 0;
-    std::int32_t time = 0;  ///< planning-step index: the root's time plus the depth
+    std::int32_t time = 0;                ///< planning-step index: the root's time plus the depth
     std::array<float, kMaxVehicles> p{};  ///< other vehicles' positions [m]
     std::array<float, kMaxVehicles> v{};  ///< speeds [m/s]
     std::array<std::int8_t, kMaxVehicles> lane{};
@@ -219,9 +238,9 @@ class MergingModel {
   /// The measured positions and velocities of the model's vehicles (index as in the state).
   /// Where an observation comes from (see "Observation mapping").
   enum class ObservationKind : std::uint8_t {
-    kSearch,     ///< generated by Step during the search
-    kUpdate,     ///< generated by Step during the belief update (BeginUpdate .. EndUpdate)
-    kMeasured,   ///< the real observation (MakeObservation)
+    kSearch,    ///< generated by Step during the search
+    kUpdate,    ///< generated by Step during the belief update (BeginUpdate .. EndUpdate)
+    kMeasured,  ///< the real observation (MakeObservation)
   };
   struct Observation {
     ObservationKind kind = ObservationKind::kSearch;
@@ -373,9 +392,11 @@ class MergingModel {
   std::array<double, kMaxVehicles> lengths_{};
   std::array<double, kMaxVehicles> widths_{};
   std::array<double, kMaxVehicles> circle_bound_{};  // BoxesOverlap's circle test with the ego
+  std::array<double, kMaxVehicles> v_des_{};  // IDM desired velocity of each vehicle [m/s]
   double ego_box_length_ = 0.0;  // the ego's rectangle with reward.collision_margin_m
   double ego_box_width_ = 0.0;
   bool updating_ = false;
+  bool search_merges_all_ = false;  // observation.threshold_m is .inf
 
   MergeMeasurement measurement_;
   int measurement_time_ = 0;

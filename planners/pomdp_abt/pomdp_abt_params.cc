@@ -1,6 +1,7 @@
 #include "planners/pomdp_abt/pomdp_abt_params.h"
 
 #include <cmath>
+#include <limits>
 
 #include "models/idm.h"
 
@@ -25,7 +26,10 @@ abt::SolverParams PomdpAbtParams::Solver() const {
   p.ucb_c = solver.ucb_c;
   p.discount = solver.discount;
   p.num_particles = solver.particles;
-  p.observation_threshold = observation.threshold;
+  // .inf: every search observation matches (distance 0), and +inf, the distance that never
+  // matches (the real observation against a search edge), must stay above the threshold.
+  p.observation_threshold = std::isinf(observation.threshold) ? std::numeric_limits<double>::max()
+                                                              : observation.threshold;
   p.replenish_attempts_per_particle = solver.replenish_attempts_per_particle;
   p.episode_end = solver.episode_end;
   return p;
@@ -76,9 +80,9 @@ bool PomdpAbtParams::IsValid(std::string* error) const {
   idm_params.d_min = idm.d_min;
   idm_params.v_des = idm.v_des;
   if (!idm_params.IsValid(&why)) return Fail(error, "idm: " + why);
-  for (double value : {sigma.v_des_variance, sigma.accel_variance, q.position_variance,
-                       q.velocity_variance, r.position_variance, r.velocity_variance,
-                       r.heading_variance}) {
+  for (double value :
+       {sigma.v_des_variance, sigma.accel_variance, q.position_variance, q.velocity_variance,
+        r.position_variance, r.velocity_variance, r.heading_variance}) {
     if (!NonNegative(value)) return Fail(error, "variances (Sigma, Q, R) must be >= 0");
   }
   if (!Positive(lane_probability.distance_exponent)) {
@@ -93,7 +97,8 @@ bool PomdpAbtParams::IsValid(std::string* error) const {
   if (belief.max_vehicles < 0 || belief.max_vehicles > 24) {
     return Fail(error, "belief.max_vehicles must be in [0, 24]");
   }
-  if (!Positive(belief.rebuild_ego_error)) return Fail(error, "belief.rebuild_ego_error_m must be > 0");
+  if (!Positive(belief.rebuild_ego_error))
+    return Fail(error, "belief.rebuild_ego_error_m must be > 0");
   return true;
 }
 

@@ -1,18 +1,23 @@
 #pragma once
 // Typed parameters of the "pomdp_abt" planner (Kollarcik & Hanzalek, "POMDP-Based Trajectory
 // Planning for On-Ramp Highway Merging", ../shared/reference/pomdp-onramp-merging-paper.tex).
-// Every default is the paper's Table 1; every coefficient can be overridden from YAML (that is
+// Every Table 1 value is the default; every coefficient can be overridden from YAML (that is
 // what the ablations sweep). Angles are given in degrees in the file and stored in radians here.
+// Settings the paper does not give are marked "not in the paper" with their reason; the
+// paper-literal choice is crash_substeps: 1, collision_margin_m: 0, keep_target_lane: false,
+// idm.v_des_from_speed: false.
 //
 //   params:
 //     solver: {episodes: 10000, time_budget_ms: 0, depth: 10, particles: 1000, ucb_c: 200000,
 //              discount: 1, episode_end: after_new_action, replenish_attempts_per_particle: 10}
 //     observation: {threshold_m: .inf, velocity_weight_s: 1, update_threshold_m: 2}
-//     actions: {a_mps2: [-1, -0.5, 0, 0.5, 1], dtheta_deg: [-2, -1, -0.5, 0, 0.5, 1, 2]}
+//     actions: {a_mps2: [-1, -0.5, 0, 0.5, 1], dtheta_deg: [-2, -1, -0.5, 0, 0.5, 1, 2],
+//               keep_target_lane: true}
 //     reward: {R_crash: 1e6, R_acc: 100, R_steer_per_deg2: 10, R_vel: 100, R_center: 500,
 //              R_cst: 1000, R_end: 10000, R_dist: 500, R_h: 100, v_des_mps: 27.8,
-//              min_time_left_s: 0.1, crash_substeps: 5}
-//     idm: {a_max_mps2: 1, a_min_mps2: -1, tau_s: 1.5, delta: 4, d_min_m: 1, v_des_mps: 27.8}
+//              min_time_left_s: 0.1, crash_substeps: 5, collision_margin_m: 0.3}
+//     idm: {a_max_mps2: 1, a_min_mps2: -1, tau_s: 1.5, delta: 4, d_min_m: 1, v_des_mps: 27.8,
+//           clip_desired_gap: false, v_des_from_speed: true}
 //     Sigma: {v_des_variance: 9, accel_variance: 0.04}
 //     Q: {position_variance: 0, velocity_variance: 0}
 //     R: {position_variance: 0.01, velocity_variance: 0.01, heading_variance: 0}
@@ -35,10 +40,10 @@ struct PomdpAbtSolverSettings {
   /// Wall-clock budget per planning step [ms]; 0 = none. With both set, whichever comes first
   /// (the time-budget mode: the number of episodes reached is in the stats).
   double time_budget_ms = 0.0;
-  int depth = 10;             ///< N: maximal actions of an episode from the root
-  int particles = 1000;       ///< n_par: particles the root is replenished to
-  double ucb_c = 200000.0;    ///< c: UCB exploration constant [reward units]
-  double discount = 1.0;      ///< gamma in (0, 1]
+  int depth = 10;           ///< N: maximal actions of an episode from the root
+  int particles = 1000;     ///< n_par: particles the root is replenished to
+  double ucb_c = 200000.0;  ///< c: UCB exploration constant [reward units]
+  double discount = 1.0;    ///< gamma in (0, 1]
   /// Where episodes end (TAPIR's UCB search ends after the first untried action).
   abt::EpisodeEnd episode_end = abt::EpisodeEnd::kAfterNewAction;
   /// Rejection-sampling attempts of the belief update per missing particle.
@@ -87,13 +92,17 @@ struct PomdpAbtActionSettings {
   std::vector<double> accelerations = {-1.0, -0.5, 0.0, 0.5, 1.0};  ///< a_0 [m/s^2]
   /// Delta theta [rad]; key dtheta_deg in degrees.
   std::vector<double> dthetas = {
-      yaml::DegreesToRadians(-2.0), yaml::DegreesToRadians(-1.0), yaml::DegreesToRadians(-0.5),
-      0.0,                          yaml::DegreesToRadians(0.5),  yaml::DegreesToRadians(1.0),
-      yaml::DegreesToRadians(2.0)};
+      yaml::DegreesToRadians(-2.0), yaml::DegreesToRadians(-1.0), yaml::DegreesToRadians(-0.5), 0.0,
+      yaml::DegreesToRadians(0.5),  yaml::DegreesToRadians(1.0),  yaml::DegreesToRadians(2.0)};
 
-  /// Not in the paper (TAPIR's "legal actions"): once the ego is in the target lane, only actions
-  /// whose step keeps the ego's centre inside the target lane are tried. Key keep_target_lane.
-  bool keep_target_lane = false;
+  /// Not in the paper (TAPIR's "legal actions"; false gives the paper's unrestricted set): once
+  /// the ego is in the target lane, only actions whose step keeps the ego's centre inside the
+  /// target lane are tried. Without it the planner, closing in on a slower leader (the IDM model
+  /// expects every vehicle to speed up towards v_des = 27.8 m/s), escaped into the next lane or
+  /// onto the hard shoulder whenever the leader's noise made a crash likely, trusting the IDM
+  /// followers there to brake for it -- replayed traffic does not (7 to 8 of 90 paper runs ended in
+  /// such a collision after the merge). Key keep_target_lane.
+  bool keep_target_lane = true;
 
   template <typename Archive>
   void Serialize(Archive* a) {
@@ -117,13 +126,13 @@ struct PomdpAbtRewardSettings {
   /// Steering weight per square degree (Table 1: 10 (180/pi)^2 per rad^2 = 10 per deg^2); key
   /// R_steer_per_deg2. SteerWeight() gives it per rad^2.
   double R_steer_per_deg2 = 10.0;
-  double R_vel = 100.0;        ///< velocity weight
-  double R_center = 500.0;     ///< centreline weight [1/m^2]
-  double R_cst = 1000.0;       ///< wrong-lane constant penalty per step
-  double R_end = 10000.0;      ///< wrong-lane end-of-lane weight
-  double R_dist = 500.0;       ///< wrong-lane distance weight [1/m^2]
-  double R_h = 100.0;          ///< heuristic weight [1/s]
-  double v_des = 27.8;         ///< reference velocity of r_vel [m/s], key v_des_mps
+  double R_vel = 100.0;     ///< velocity weight
+  double R_center = 500.0;  ///< centreline weight [1/m^2]
+  double R_cst = 1000.0;    ///< wrong-lane constant penalty per step
+  double R_end = 10000.0;   ///< wrong-lane end-of-lane weight
+  double R_dist = 500.0;    ///< wrong-lane distance weight [1/m^2]
+  double R_h = 100.0;       ///< heuristic weight [1/s]
+  double v_des = 27.8;      ///< reference velocity of r_vel [m/s], key v_des_mps
   /// Guard of r_change's 1/t_left (not in the paper): t_left = (l - p) / v is floored at this
   /// value [s], so the term stays finite at and past the end of the lane. Key min_time_left_s.
   double min_time_left = 0.1;
@@ -134,9 +143,11 @@ struct PomdpAbtRewardSettings {
   int crash_substeps = 5;
   /// Safety margin of r_crash's collision test [m] (not in the paper: 0 is its exact overlap):
   /// the ego's rectangle is enlarged by this on every side. The model puts every vehicle on its
-  /// lane's centreline; recorded vehicles keep within about 0.3 m of it (99th percentile of the
-  /// shipped recordings' lane-keeping samples). Key collision_margin_m.
-  double collision_margin = 0.0;
+  /// lane's centreline; recorded vehicles keep within about 0.3 m of it (99th percentile 0.26 m
+  /// of the shipped recordings' lane-keeping samples in the target lane), and without a margin
+  /// the planner squeezed past a passing vehicle with centimetres to spare in the model and
+  /// touched it in the simulation. Key collision_margin_m.
+  double collision_margin = 0.3;
 
   /// R_steer per rad^2.
   double SteerWeight() const {
@@ -163,14 +174,24 @@ struct PomdpAbtRewardSettings {
 
 /// IDM of the other vehicles (paper eq. IDM, Table 1).
 struct PomdpAbtIdmSettings {
-  double a_max = 1.0;    ///< [m/s^2], key a_max_mps2
-  double a_min = -1.0;   ///< [m/s^2] (< 0), key a_min_mps2
-  double tau = 1.5;      ///< time headway [s], key tau_s
-  double delta = 4.0;    ///< acceleration exponent, key delta
-  double d_min = 1.0;    ///< minimal distance [m], key d_min_m
-  double v_des = 27.8;   ///< desired velocity [m/s], key v_des_mps
+  double a_max = 1.0;   ///< [m/s^2], key a_max_mps2
+  double a_min = -1.0;  ///< [m/s^2] (< 0), key a_min_mps2
+  double tau = 1.5;     ///< time headway [s], key tau_s
+  double delta = 4.0;   ///< acceleration exponent, key delta
+  double d_min = 1.0;   ///< minimal distance [m], key d_min_m
+  double v_des = 27.8;  ///< desired velocity [m/s], key v_des_mps
   /// Not in the paper (see IdmParams::clip_desired_gap); false = the paper's form.
   bool clip_desired_gap = false;
+  /// Not in the paper (false: every vehicle's desired velocity is v_des_mps, Table 1's 27.8 m/s,
+  /// the ego's reward velocity keeps it either way). When true, each vehicle's desired velocity
+  /// is its measured speed along its most probable lane at the current planning call (at least
+  /// 1 m/s), omega1 ~ N(0, Sigma_11) still added: the paper's "variance in desired velocity values
+  /// for different drivers" centred on what the driver is seen to do. With 27.8 m/s for everyone
+  /// the model expects a leader at 22.5 m/s to speed up by about 0.6 m/s^2; the planner (which
+  /// looks about three steps ahead at Table 1's budget) then closed in on such leaders after the
+  /// merge until braking at -1 m/s^2 came too late (2 of 90 paper runs; 0 of 360 with this).
+  /// Key v_des_from_speed.
+  bool v_des_from_speed = true;
 
   template <typename Archive>
   void Serialize(Archive* a) {
@@ -182,6 +203,7 @@ struct PomdpAbtIdmSettings {
     a->Visit("d_min_m", &d_min, yaml::NonNegative());
     a->Visit("v_des_mps", &v_des, yaml::Positive());
     a->Visit("clip_desired_gap", &clip_desired_gap);
+    a->Visit("v_des_from_speed", &v_des_from_speed);
   }
 };
 

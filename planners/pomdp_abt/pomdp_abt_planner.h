@@ -12,12 +12,15 @@
 // One planning call:
 //  1. The Observation is reduced to a MergeMeasurement: the exact ego and the nearest
 //     belief.max_vehicles measured vehicles (track id order) with their lane probabilities.
-//  2. Belief update with tree reuse (paper section 2.3): the model observation of the measured
-//     vehicles is passed to Solver::Update with the action executed since the previous call; the
-//     matching child belief of that action becomes the root, replenished to n_par particles by
-//     rejection sampling from the previous root and, if that falls short (depleted), by new
-//     particles sampled from the measurement (MergingModel::MakeParticles). Then the measured ego
-//     becomes the root's ego (see merging_model.h, "Belief and ego").
+//  2. Belief update (paper section 2.3): the model observation of the measured vehicles is
+//     passed to Solver::Update with the action executed since the previous call, between
+//     MergingModel::BeginUpdate / EndUpdate. With the default observation settings the new root
+//     is made by rejection sampling: the previous root's particles propagated with that action
+//     and kept where their observation is within observation.update_threshold_m of the real one,
+//     up to n_par; if that falls short (depleted), new particles are sampled from the
+//     measurement (MergingModel::MakeParticles). A subtree is reused only with a finite search
+//     threshold (merging_model.h, "Observation mapping", says why the default does not). Then the
+//     measured ego becomes the root's ego (merging_model.h, "Belief and ego").
 //     The belief is instead rebuilt from the measurement alone (a fresh tree of n_par particles)
 //     when: it is the first call; the set of measured track ids changed (a vehicle entered or
 //     left the sensing range: the state's vehicle set is fixed within a tree); the observation
@@ -30,9 +33,10 @@
 //
 // Stats per call (PlanResult::stats, written into the trace's plan rows):
 //   episodes, model_steps, stop_by_time (0/1), tree_belief_nodes, tree_action_nodes,
-//   tree_entries, root_particles (after the update), particles_kept (of the reused child before
+//   tree_entries, root_particles (after the update), particles_kept (of a reused child before
 //   replenishment), particles_replenished (rejection sampling), particles_from_measurement
-//   (MakeParticles), depleted (0/1), depletions (count in the run), observation_in_tree (0/1),
+//   (MakeParticles, or all of them after a rebuild), depleted (0/1), depletions (count in the
+//   run), observation_in_tree (0/1: a subtree was reused),
 //   belief_rebuilt (0/1), rebuild_reason (0 none, 1 first call, 2 vehicle set changed,
 //   3 discontinuity, 4 empty belief), belief_rebuilds (count in the run), vehicles,
 //   action (index), action_value (its mean discounted return), action_visits,

@@ -446,6 +446,39 @@ TEST(RunMetricsMergeTest, PostMergeGapsWithinTheWindow) {
   EXPECT_NEAR(m.post_merge_min_gap_follower_m, 15.5 - 3.0 * 4.0, 1e-9);
 }
 
+TEST(RunMetricsMergeTest, NeighboursAtTheMergeAndMeanAccelerationBefore) {
+  SimulationTrace trace = MergeTrace();
+  // Constant speed: no mean acceleration; the leader (2) started ahead, so it did not pass.
+  RunMetrics m = ComputeRunMetrics(trace);
+  EXPECT_NEAR(m.mean_accel_before_merge_mps2, 0.0, 1e-12);
+  EXPECT_EQ(m.merge_leader_track_id, 2);
+  EXPECT_EQ(m.merge_follower_track_id, 1);
+  EXPECT_FALSE(m.merged_behind_passing_vehicle);
+
+  // The ego slows from 25 to 22 m/s before the merge at 3 s (-1 m/s^2 on average) while vehicle 3
+  // at 35 m/s, 20 m behind it at the start, passes and is the leader at the merge.
+  for (int k = 0; k < static_cast<int>(trace.ego.size()); ++k) {
+    EgoSample& s = trace.ego[k];
+    s.v = 25.0 - std::min(s.t, 3.0);
+    const double p_target = trace.ego[k].x + 7.0;
+    AgentSample passer = CarOnLane(3, 0, p_target - 20.0 + 10.0 * s.t, 35.0);
+    passer.x = passer.p - 7.0;
+    trace.others[k].push_back(passer);
+  }
+  m = ComputeRunMetrics(trace);
+  EXPECT_NEAR(m.mean_accel_before_merge_mps2, -1.0, 1e-9);
+  EXPECT_EQ(m.merge_leader_track_id, 3);  // 10 m ahead of the ego's centre at 3 s
+  EXPECT_EQ(m.merge_follower_track_id, 1);
+  EXPECT_TRUE(m.merged_behind_passing_vehicle);
+
+  // Never merged: nothing defined.
+  for (EgoSample& s : trace.ego) s.lane = 1;
+  m = ComputeRunMetrics(trace);
+  EXPECT_TRUE(std::isnan(m.mean_accel_before_merge_mps2));
+  EXPECT_EQ(m.merge_leader_track_id, -1);
+  EXPECT_FALSE(m.merged_behind_passing_vehicle);
+}
+
 TEST(RunMetricsMergeTest, MergingPastTheLaneEndIsNotSuccess) {
   SimulationTrace trace = MergeTrace();
   trace.start_lane_length = 90.0;

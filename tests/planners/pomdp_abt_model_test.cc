@@ -1,12 +1,13 @@
 // Tests of the pomdp_abt planner's POMDP model (planners/pomdp_abt/merging_model.h) against the
 // paper's equations and against the exact geometry / model functions of models/.
 
+#include <gtest/gtest.h>
+
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "models/collision.h"
 #include "models/idm.h"
@@ -15,6 +16,7 @@
 #include "planners/pomdp_abt/merging_model.h"
 #include "planners/pomdp_abt/pomdp_abt_params.h"
 #include "planners/pomdp_abt/solver/random.h"
+#include "planners/registry.h"
 #include "scenarios/scenario.h"
 #include "scenarios/simulator.h"
 #include "scenarios/yaml_fields.h"
@@ -52,9 +54,12 @@ Road OnRamp() {
   return Road(std::move(lanes), std::move(attributes), std::move(neighbors));
 }
 
-// Noise-free model parameters (Sigma = R = 0), single-instant crash test unless changed.
+// Noise-free model parameters (Sigma = R = 0) with the paper's exact overlap test (no margin).
+// The paper's IDM (one desired velocity, Table 1's) unless a test changes it.
 PomdpAbtParams Deterministic() {
   PomdpAbtParams params;
+  params.reward.collision_margin = 0.0;
+  params.idm.v_des_from_speed = false;
   params.sigma.v_des_variance = 0.0;
   params.sigma.accel_variance = 0.0;
   params.r.position_variance = 0.0;
@@ -119,7 +124,8 @@ TEST_F(MergingModelTest, LaneTablesAgreeWithTheRoadsNeighbourQueries) {
   for (int lane = 0; lane < 2; ++lane) {
     for (double p = -5.0; p <= 900.0; p += 0.25) {
       for (Side side : {Side::kLeft, Side::kRight}) {
-        EXPECT_EQ(tables.ChangeTarget(lane, side, p), road_.ChangeTargetAt(lane, side, p).value_or(-1))
+        EXPECT_EQ(tables.ChangeTarget(lane, side, p),
+                  road_.ChangeTargetAt(lane, side, p).value_or(-1))
             << lane << " " << p;
         EXPECT_EQ(tables.HasNeighbor(lane, side, p), road_.NeighborAt(lane, side, p).has_value());
       }
@@ -198,10 +204,11 @@ TEST_F(MergingModelTest, OthersFollowIdmBehindTheirLeaderAndBehindTheEgoInTheirL
   // Ego on the target lane at x = 150 (p = 250); vehicle 1 behind it at x = 130, vehicle 2
   // behind vehicle 1 at x = 100; vehicle 3 on the merge lane at x = 140 (ego not in its lane).
   const double y1 = 0.5 * kLaneWidth;
-  const Observation obs = Observe(road_, EgoState{250.0, 0.0, 20.0, 1},
-                                  {Vehicle(1, 130.0, y1, 25.0), Vehicle(2, 100.0, y1, 25.0),
-                                   Vehicle(3, 140.0, -y1, 25.0)});
+  const Observation obs = Observe(
+      road_, EgoState{250.0, 0.0, 20.0, 1},
+      {Vehicle(1, 130.0, y1, 25.0), Vehicle(2, 100.0, y1, 25.0), Vehicle(3, 140.0, -y1, 25.0)});
   PomdpAbtParams params = Deterministic();
+  params.observation.threshold = 2.0;  // a finite search threshold: Step generates z
   auto model = MakeWith(params, obs);
   ASSERT_EQ(model->num_vehicles(), 3);
   abt::Rng rng(1);
@@ -258,9 +265,11 @@ TEST(FastIdmTest, AgreesWithIdmAcceleration) {
 }
 
 TEST_F(MergingModelTest, IdmNoiseSpreadsTheOthersWithSigma) {
-  const Observation obs = Observe(road_, EgoState{50.0, 0.0, 20.0, 0},
-                                  {Vehicle(1, 100.0, 0.5 * kLaneWidth, 25.0)});
-  auto model = MakeWith(PomdpAbtParams{}, obs);
+  const Observation obs =
+      Observe(road_, EgoState{50.0, 0.0, 20.0, 0}, {Vehicle(1, 100.0, 0.5 * kLaneWidth, 25.0)});
+  PomdpAbtParams params;
+  params.idm.v_des_from_speed = false;  // Table 1's v_des for every vehicle
+  auto model = MakeWith(params, obs);
   abt::Rng rng(7);
   MergingModel::State s;
   model->SampleInitialState(rng, s);
@@ -283,6 +292,27 @@ TEST_F(MergingModelTest, IdmNoiseSpreadsTheOthersWithSigma) {
   EXPECT_NEAR(mean, 25.0 + IdmAcceleration(25.0, 0.0, kIdmFreeRoadGap, IdmParams{}), 0.15);
 }
 
+TEST_F(MergingModelTest, DesiredVelocityFromTheMeasuredSpeed) {
+  // A free-road vehicle at 22.5 m/s: with its measured speed as v_des the IDM expects no
+  // acceleration; with Table 1's 27.8 m/s about +0.57 m/s^2.
+  const Observation obs =
+      Observe(road_, EgoState{50.0, 0.0, 20.0, 0}, {Vehicle(1, 100.0, 0.5 * kLaneWidth, 22.5)});
+  PomdpAbtParams params = Deterministic();
+  params.idm.v_des_from_speed = true;
+  auto model = MakeWith(params, obs);
+  abt::Rng rng(1);
+  MergingModel::State s, next;
+  MergingModel::Observation z;
+  model->SampleInitialState(rng, s);
+  model->Step(s, ActionIndex(*model, 0.0, 0.0), rng, next, z);
+  EXPECT_NEAR(next.v[0], 22.5, 1e-4);
+  params.idm.v_des_from_speed = false;
+  auto paper = MakeWith(params, obs);
+  paper->Step(s, ActionIndex(*paper, 0.0, 0.0), rng, next, z);
+  EXPECT_NEAR(next.v[0], 22.5 + IdmAcceleration(22.5, 0.0, kIdmFreeRoadGap, IdmParams{}), 1e-4);
+  EXPECT_GT(next.v[0], 23.0);
+}
+
 // ---- Lane probabilities -----------------------------------------------------------------------
 
 TEST_F(MergingModelTest, LaneProbabilitiesUseF1WithTheHalfWidthAndF2) {
@@ -302,11 +332,13 @@ TEST_F(MergingModelTest, LaneProbabilitiesUseF1WithTheHalfWidthAndF2) {
   EXPECT_NEAR(v.hypotheses[0].probability, 0.5, 1e-9);
   // 0.5 m left of the boundary, heading 5 deg to the left: both features by the formulas.
   const double angle = 5.0 * kPi / 180.0;
-  model->LaneProbabilities(Vec2(150.0, 0.5), Vec2(25.0, 0.0), Vec2(std::cos(angle), std::sin(angle)),
-                           &v);
+  model->LaneProbabilities(Vec2(150.0, 0.5), Vec2(25.0, 0.0),
+                           Vec2(std::cos(angle), std::sin(angle)), &v);
   const double hw = 0.5 * kLaneWidth;
-  const double l1 = std::exp(-std::pow((hw - 0.5) / hw, 4.0)) * std::exp(3.0 * (std::cos(angle) - 1.0));
-  const double l0 = std::exp(-std::pow((hw + 0.5) / hw, 4.0)) * std::exp(3.0 * (std::cos(angle) - 1.0));
+  const double l1 =
+      std::exp(-std::pow((hw - 0.5) / hw, 4.0)) * std::exp(3.0 * (std::cos(angle) - 1.0));
+  const double l0 =
+      std::exp(-std::pow((hw + 0.5) / hw, 4.0)) * std::exp(3.0 * (std::cos(angle) - 1.0));
   ASSERT_EQ(v.num_hypotheses, 2);
   EXPECT_EQ(v.hypotheses[0].lane, 1);
   EXPECT_NEAR(v.hypotheses[0].probability, l1 / (l1 + l0), 1e-9);
@@ -356,7 +388,8 @@ TEST_F(MergingModelTest, RewardHasThePapersFiveTerms) {
   const double r_input = -100.0 * 0.25 - 10.0 * (180.0 / kPi) * (180.0 / kPi) * dtheta * dtheta;
   const double t_left = (300.0 - 100.0) / 20.0;
   const double d_des = 0.4 - kLaneWidth;
-  const double r_change = -1000.0 - 10000.0 * (1.0 / t_left + 100.0 / 300.0) - 500.0 * d_des * d_des;
+  const double r_change =
+      -1000.0 - 10000.0 * (1.0 / t_left + 100.0 / 300.0) - 500.0 * d_des * d_des;
   const double r_center = -500.0 * 0.4 * 0.4;
   EXPECT_NEAR(model->DesiredLaneOffset(s), d_des, 1e-9);
   EXPECT_NEAR(model->Reward(s, action, next), r_vel + r_input + r_change + r_center, 1e-6);
@@ -381,9 +414,9 @@ TEST_F(MergingModelTest, EndOfLaneTermIsGuardedAtTheEnd) {
   s.p0 = 310.0;  // past the end of the merge lane: t_left floored at 0.1 s, and a crash
   MergingModel::State next = s;
   const int keep = ActionIndex(*model, 0.0, 0.0);
-  const double expected = -100.0 * 7.8 - 1e6 -
-                          (1000.0 + 10000.0 * (10.0 + 310.0 / 300.0) +
-                           500.0 * kLaneWidth * kLaneWidth);
+  const double expected =
+      -100.0 * 7.8 - 1e6 -
+      (1000.0 + 10000.0 * (10.0 + 310.0 / 300.0) + 500.0 * kLaneWidth * kLaneWidth);
   EXPECT_TRUE(model->Crashed(s, 0.0));
   EXPECT_NEAR(model->Reward(s, keep, next), expected, 1e-3);
 }
@@ -415,8 +448,8 @@ TEST_F(MergingModelTest, CrashTestWithinTheStepCatchesAPassingVehicle) {
   // The ego (20 m/s) drifts left into the target lane while a vehicle 5 m behind passes on it at
   // 31 m/s: the boxes are clear at both instants (5 m behind, then about 5.7 m ahead) and
   // overlap in between.
-  const Observation obs = Observe(road_, EgoState{200.0, 1.45, 20.0, 0},
-                                  {Vehicle(1, 195.0, 0.5 * kLaneWidth, 31.0)});
+  const Observation obs =
+      Observe(road_, EgoState{200.0, 1.45, 20.0, 0}, {Vehicle(1, 195.0, 0.5 * kLaneWidth, 31.0)});
   PomdpAbtParams params = Deterministic();
   auto model = MakeWith(params, obs);
   abt::Rng rng(1);
@@ -501,8 +534,8 @@ TEST_F(MergingModelTest, ObservationDistanceIsTheLargestPositionPlusWeightedVelo
 }
 
 TEST_F(MergingModelTest, TheRealObservationMatchesOnlyUpdateParticlesWithinTheUpdateThreshold) {
-  const Observation obs = Observe(road_, EgoState{100.0, 0.0, 20.0, 0},
-                                  {Vehicle(1, 150.0, 1.875, 25.0)});
+  const Observation obs =
+      Observe(road_, EgoState{100.0, 0.0, 20.0, 0}, {Vehicle(1, 150.0, 1.875, 25.0)});
   auto model = MakeWith(PomdpAbtParams{}, obs);  // update_threshold_m = 2
   const MergingModel::Observation real = model->MakeObservation(model->Measure(obs));
   MergingModel::Observation other = real;
@@ -514,6 +547,14 @@ TEST_F(MergingModelTest, TheRealObservationMatchesOnlyUpdateParticlesWithinTheUp
   EXPECT_EQ(model->ObservationDistance(other, real), 0.0);
   other.vx[0] += 0.6f;  // 1.5 + 0.6 > 2
   EXPECT_TRUE(std::isinf(model->ObservationDistance(real, other)));
+  // With a finite search threshold the real observation maps onto search edges by D (reuse).
+  PomdpAbtParams finite;
+  finite.observation.threshold = 2.0;
+  auto reuse = MakeWith(finite, obs);
+  other = real;
+  other.kind = MergingModel::ObservationKind::kSearch;
+  other.x[0] += 1.5f;
+  EXPECT_NEAR(reuse->ObservationDistance(real, other), 1.5, 1e-6);
   // Step tags its observations with the phase.
   abt::Rng rng(2);
   MergingModel::State s, next;
@@ -528,8 +569,8 @@ TEST_F(MergingModelTest, TheRealObservationMatchesOnlyUpdateParticlesWithinTheUp
 }
 
 TEST_F(MergingModelTest, CollisionMarginEnlargesTheEgosRectangle) {
-  const Observation obs = Observe(road_, EgoState{100.0, 0.0, 20.0, 0},
-                                  {Vehicle(1, 104.85, -0.5 * kLaneWidth, 20.0)});
+  const Observation obs =
+      Observe(road_, EgoState{100.0, 0.0, 20.0, 0}, {Vehicle(1, 104.85, -0.5 * kLaneWidth, 20.0)});
   PomdpAbtParams params = Deterministic();
   auto exact = MakeWith(params, obs);
   params.reward.collision_margin = 0.3;
@@ -550,7 +591,7 @@ TEST_F(MergingModelTest, CollisionMarginEnlargesTheEgosRectangle) {
 
 TEST_F(MergingModelTest, KeepTargetLaneAllowsOnlyActionsThatStayInIt) {
   PomdpAbtParams params = Deterministic();
-  params.actions.keep_target_lane = true;
+  EXPECT_TRUE(params.actions.keep_target_lane);  // the default
   auto model = MakeWith(params, Observe(road_, EgoState{100.0, 0.0, 20.0, 0}, {}));
   MergingModel::State s;
   s.p0 = 300.0;
@@ -604,6 +645,9 @@ TEST(PomdpAbtParamsTest, ReadsEveryCoefficientFromYamlWithDegrees) {
   EXPECT_EQ(p.solver.episodes, 500);
   EXPECT_EQ(p.solver.episode_end, abt::EpisodeEnd::kAtDepth);
   EXPECT_EQ(p.Solver().observation_threshold, 1.5);
+  // .inf maps to the largest finite threshold: +inf (never the same) stays above it.
+  EXPECT_GT(std::numeric_limits<double>::infinity(),
+            PomdpAbtParams{}.Solver().observation_threshold);
   EXPECT_EQ(p.observation.update_threshold, 3.0);
   EXPECT_EQ(p.Solver().max_depth, 6);
   ASSERT_EQ(p.actions.dthetas.size(), 3u);
@@ -624,13 +668,20 @@ TEST(PomdpAbtParamsTest, ReadsEveryCoefficientFromYamlWithDegrees) {
   EXPECT_EQ(yaml::SaveYamlString(again), text);
 }
 
+TEST(PomdpAbtParamsTest, Table1ConfigSpellsOutTheDefaults) {
+  const std::string file = std::string(MERGE_SOURCE_DIR) + "/configs/pomdp_abt_table1.yaml";
+  const YAML::Node config = YAML::LoadFile(file);
+  const yaml::RawNode params{config["planners"][0]["params"], file, "planners[0].params", 1};
+  ASSERT_TRUE(params.present());
+  EXPECT_EQ(yaml::SaveYamlString(ReadPlannerParams<PomdpAbtParams>(params)),
+            yaml::SaveYamlString(PomdpAbtParams{}));
+}
+
 TEST(PomdpAbtParamsTest, RejectsUnknownKeysAndBadValues) {
   EXPECT_THROW(yaml::LoadYamlString<PomdpAbtParams>("reward: {R_crsh: 1}"), yaml::YamlError);
   EXPECT_THROW(yaml::LoadYamlString<PomdpAbtParams>("solver: {discount: 0}"), yaml::YamlError);
-  EXPECT_THROW(yaml::LoadYamlString<PomdpAbtParams>("actions: {dtheta_deg: []}"),
-               yaml::YamlError);
-  EXPECT_THROW(yaml::LoadYamlString<PomdpAbtParams>("belief: {max_vehicles: 30}"),
-               yaml::YamlError);
+  EXPECT_THROW(yaml::LoadYamlString<PomdpAbtParams>("actions: {dtheta_deg: []}"), yaml::YamlError);
+  EXPECT_THROW(yaml::LoadYamlString<PomdpAbtParams>("belief: {max_vehicles: 30}"), yaml::YamlError);
   PomdpAbtParams p;
   p.actions.dthetas = {0.0};
   EXPECT_FALSE(p.IsValid());

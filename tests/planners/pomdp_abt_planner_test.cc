@@ -1,15 +1,16 @@
 // Tests of the "pomdp_abt" planner (planners/pomdp_abt/pomdp_abt_planner.h): belief update with
 // tree reuse, rebuilds, stats, the time-budget mode, and a closed-loop merge on scenario 1.
 
+#include "planners/pomdp_abt/pomdp_abt_planner.h"
+
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <memory>
 #include <string>
 #include <vector>
 
-#include <gtest/gtest.h>
-
 #include "models/vehicle_models.h"
-#include "planners/pomdp_abt/pomdp_abt_planner.h"
 #include "planners/registry.h"
 #include "scenarios/scenario.h"
 #include "scenarios/simulator.h"
@@ -136,6 +137,9 @@ TEST(PomdpAbtPlannerTest, ReusesTheTreeAndRebuildsWhenTheVehicleSetChanges) {
     EXPECT_EQ(Stat(first, "belief_rebuilt"), 0.0) << call;
     EXPECT_LT(Stat(first, "ego_prediction_error_m"), 1e-3);
     EXPECT_EQ(Stat(first, "root_particles"), 200.0);
+    // The new root is always made by the update's rejection sampling (merging_model.h).
+    EXPECT_EQ(Stat(first, "observation_in_tree"), 0.0);
+    EXPECT_EQ(Stat(first, "particles_kept"), 0.0);
     EXPECT_EQ(Stat(first, "particles_kept") + Stat(first, "particles_replenished") +
                   Stat(first, "particles_from_measurement"),
               200.0);
@@ -222,9 +226,9 @@ TEST(PomdpAbtPlannerTest, MergesInScenario1WithoutCollision) {
   params.solver.particles = 500;
   PomdpAbtPlanner planner(params);
   SimulationSettings settings;  // the paper's period, noise and limits
-  ScenarioContext context{spec.name, &scenario->road(), scenario->target_lane(),
-                          settings.control_period, settings.limits, scenario->ego_length(),
-                          scenario->ego_width()};
+  ScenarioContext context{
+      spec.name,       &scenario->road(),      scenario->target_lane(), settings.control_period,
+      settings.limits, scenario->ego_length(), scenario->ego_width()};
   planner.Reset(5, context);
   int calls = 0, rebuilds = 0;
   const Controller controller = [&](const Observation& observation) {

@@ -1,0 +1,12 @@
+# bad-input corpus (tests/bad_inputs/expected.yaml): a sweep over a setting that does not exist
+name: bad_inputs
+seed: 3
+runs: 1
+write_traces: true
+scenarios: [../scenarios/small.yaml]
+planners:
+  - {name: human, type: human}
+  - {name: idm_mobil, type: idm_mobil, control_period_s: 0.04}
+sweep:
+  parameters:
+    - {setting: sensing_range, values: [100]}

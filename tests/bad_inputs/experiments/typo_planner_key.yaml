@@ -1,0 +1,9 @@
+# bad-input corpus (tests/bad_inputs/expected.yaml): a planner entry with a misspelt required key
+name: bad_inputs
+seed: 3
+runs: 1
+write_traces: true
+scenarios: [../scenarios/small.yaml]
+planners:
+  - {name: human, typ: human}
+  - {name: idm_mobil, type: idm_mobil, control_period_s: 0.04}

@@ -1,0 +1,9 @@
+# bad-input corpus (tests/bad_inputs/expected.yaml): target_lanelet_id is not in the map
+name: bad_inputs_small
+description: "the corpus' small dataset: two cars on two parallel lanelets, 4 frames"
+dataset_dir: ../datasets/small
+recording_id: 1
+ego_track_id: 0
+start_frame: 0
+duration_s: 0.12
+target_lanelet_id: 99
