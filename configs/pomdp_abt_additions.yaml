@@ -1,11 +1,13 @@
 # What each of the POMDP planner's additions to the paper does (planners/pomdp_abt/pomdp_abt_params.h
 # gives the reasons): the default planner, the paper-literal planner with all four additions off,
-# and each addition switched off alone, on the three shipped scenarios with the paper's settings.
+# each addition switched off alone, and observation branching in the search (TAPIR's mapping of
+# observations onto tree edges within a radius, with subtree reuse), on the three shipped
+# scenarios with the paper's settings.
 # compare.md gives each variant's paired difference to the default pomdp_abt (reference).
 #
 #   build/experiments/run_experiment configs/pomdp_abt_additions.yaml      # results/pomdp_abt_additions/
 #
-# 6 variants x 3 scenarios x 30 runs: about 6 minutes on 2 cores.
+# 7 variants x 3 scenarios x 30 runs: about 10 minutes on 2 cores.
 name: pomdp_abt_additions
 seed: 1
 runs: 30
@@ -51,3 +53,7 @@ planners:
     type: pomdp_abt
     params:
       idm: {v_des_from_speed: false}
+  - name: pomdp_abt_observation_branching   # search tree branches on observations within 2 m
+    type: pomdp_abt
+    params:
+      observation: {threshold_m: 2}

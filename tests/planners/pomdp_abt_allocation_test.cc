@@ -3,45 +3,16 @@
 // the solver) and checks that model steps allocate nothing and that a warm search of Table 1's
 // 10,000 episodes allocates (almost) nothing.
 
-#include <atomic>
 #include <cstddef>
-#include <cstdlib>
-#include <new>
 #include <string>
 
 #include <gtest/gtest.h>
 
+#include "tests/common/allocation_counter.h"
+
 #include "planners/pomdp_abt/pomdp_abt_planner.h"
 #include "scenarios/scenario.h"
 #include "scenarios/simulator.h"
-
-namespace {
-std::atomic<long> g_allocations{0};
-}  // namespace
-
-// The replacements pair malloc/aligned_alloc with free, which GCC cannot see through.
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-#endif
-
-void* operator new(std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t size) { return ::operator new(size); }
-void* operator new(std::size_t size, std::align_val_t alignment) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  const std::size_t a = static_cast<std::size_t>(alignment);
-  if (void* p = std::aligned_alloc(a, (size + a - 1) / a * a)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
 
 namespace merge {
 namespace {
@@ -73,7 +44,7 @@ TEST(PomdpAbtAllocationTest, ModelStepsAndAWarmSearchDoNotAllocate) {
   abt::Rng rng(9);
   MergingModel::State state, next;
   MergingModel::Observation z;
-  long before = g_allocations.load();
+  long before = testing::AllocationCount();
   for (int k = 0; k < 20000; ++k) {
     if (k % 10 == 0) model.SampleInitialState(rng, state);
     if (k == 10000) model.BeginUpdate();
@@ -82,12 +53,12 @@ TEST(PomdpAbtAllocationTest, ModelStepsAndAWarmSearchDoNotAllocate) {
     state = next;
   }
   model.EndUpdate();
-  EXPECT_EQ(g_allocations.load() - before, 0);
+  EXPECT_EQ(testing::AllocationCount() - before, 0);
 
   // A second search on the warm pools.
-  before = g_allocations.load();
+  before = testing::AllocationCount();
   const abt::PlanResult plan = planner.solver()->Plan();
-  const long allocations = g_allocations.load() - before;
+  const long allocations = testing::AllocationCount() - before;
   EXPECT_EQ(plan.status, abt::PlanStatus::kOk);
   EXPECT_EQ(plan.stats.episodes, 10000);
   EXPECT_LT(allocations, 50) << "per " << plan.stats.model_steps << " model steps";

@@ -3,44 +3,15 @@
 // of thousands of episodes allocates (almost) nothing, also for a model whose states and
 // observations hold std::vector.
 
-#include <atomic>
 #include <cstddef>
-#include <cstdlib>
-#include <new>
 
 #include <gtest/gtest.h>
+
+#include "tests/common/allocation_counter.h"
 
 #include "planners/pomdp_abt/solver/abt_solver.h"
 #include "planners/pomdp_abt/solver/examples/car_following_model.h"
 #include "planners/pomdp_abt/solver/examples/tag_model.h"
-
-namespace {
-std::atomic<long> g_allocations{0};
-}  // namespace
-
-// The replacements pair malloc/aligned_alloc with free, which GCC cannot see through.
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-#endif
-
-void* operator new(std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t size) { return ::operator new(size); }
-void* operator new(std::size_t size, std::align_val_t alignment) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  const std::size_t a = static_cast<std::size_t>(alignment);
-  if (void* p = std::aligned_alloc(a, (size + a - 1) / a * a)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
 
 namespace merge::abt {
 namespace {
@@ -67,9 +38,9 @@ long AllocationsOfOneWarmStep(Model& model, const SolverParams& params, int warm
     solver.Update(plan.action, observation);
   };
   for (int t = 0; t < warm_steps; ++t) step();
-  const long before = g_allocations.load();
+  const long before = testing::AllocationCount();
   step();
-  return g_allocations.load() - before;
+  return testing::AllocationCount() - before;
 }
 
 TEST(AbtAllocationTest, WarmPlanningStepDoesNotAllocatePerStepWithVectorStates) {
