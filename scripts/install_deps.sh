@@ -11,6 +11,7 @@ PACKAGES=(
   libompl-dev libboost-serialization-dev libboost-filesystem-dev libboost-system-dev libode-dev
   python3 python3-matplotlib python3-numpy
   slurm-wlm munge   # experiments/slurm/ and its single-node cluster test
+  clang-14 libclang-rt-14-dev ninja-build   # scripts/run_hardening.sh: ASan+UBSan and libFuzzer
 )
 
 missing=()
