@@ -356,7 +356,22 @@ std::vector<PlannerVariant> ExpandVariants(const ExperimentConfig& config) {
       for (std::size_t k = 0; k < singles.size(); ++k) add(std::move(singles[k]), single_assignments[k]);
       continue;
     }
-    // Grid: the cartesian product, the first parameter varying slowest.
+    // Grid: the cartesian product, the first parameter varying slowest. One too large to run is
+    // a config error, not an endless expansion (10 values of 8 settings would be 10^8 variants).
+    std::size_t grid_size = 1;
+    for (const std::size_t i : relevant) {
+      grid_size = std::min(kMaxVariants + 1, grid_size * config.sweep.parameters[i].values.size());
+    }
+    if (variants.size() + grid_size > kMaxVariants) {
+      const SweepParameter& first = config.sweep.parameters[relevant.front()];
+      throw yaml::YamlError(
+          config.file.string(), first.value_lines.empty() ? 0 : first.value_lines.front(), "sweep",
+          fmt::format("at most {} planner variants in all", kMaxVariants),
+          fmt::format("{} grid variants of planner '{}' after {} others",
+                      grid_size > kMaxVariants ? fmt::format("more than {}", kMaxVariants)
+                                               : std::to_string(grid_size),
+                      entry.name, variants.size()));
+    }
     std::vector<std::size_t> odometer(relevant.size(), 0);
     bool done = false;
     while (!done) {
@@ -394,8 +409,10 @@ ExperimentConfig LoadExperimentDocument(const YAML::Node& document,
     const std::string key = fmt::format("scenarios[{}]", i);
     std::filesystem::path path = fields.scenarios[i];
     if (path.is_relative()) path = base / path;
-    if (!std::filesystem::exists(path)) {
-      locations.Fail(key, "an existing scenario file", "'" + path.string() + "' (not found)");
+    std::error_code error;  // e.g. a name too long for the file system: not found, no throw
+    if (!std::filesystem::exists(path, error)) {
+      locations.Fail(key, "an existing scenario file",
+                     "'" + path.string() + "' (" + (error ? error.message() : "not found") + ")");
     }
     config.scenario_files.push_back(path);
     config.scenarios.push_back(LoadScenario(path));

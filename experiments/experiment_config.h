@@ -135,9 +135,12 @@ ExperimentConfig LoadExperimentConfig(const std::filesystem::path& file);
 ExperimentConfig ParseExperimentConfig(const std::string& yaml_text,
                                        const std::filesystem::path& source_file);
 
+/// The most planner variants one config may expand to (a grid sweep beyond it is an error).
+inline constexpr std::size_t kMaxVariants = 10000;
+
 /// Expands config.sweep over config.planners (LoadExperimentConfig calls it). Throws
 /// yaml::YamlError naming the sweep entry on an invalid combination (duplicate variant names, a
-/// setting value out of range).
+/// setting value out of range, more than kMaxVariants variants).
 std::vector<PlannerVariant> ExpandVariants(const ExperimentConfig& config);
 
 /// The effective config as YAML (written into manifest.yaml), paths as loaded.

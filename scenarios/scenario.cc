@@ -75,11 +75,11 @@ ScenarioSpec LoadScenarioDocument(YAML::Node document, const fs::path& yaml_file
                std::to_string(spec.start_frame));
   }
   const double frame_rate = spec.dataset.meta.frame_rate;
-  spec.end_frame =
-      spec.start_frame + static_cast<int>(std::lround(spec.duration_s * frame_rate));
+  // In double: a huge duration_s must fail the check below, not overflow the int frame.
+  const double end_frame = spec.start_frame + std::round(spec.duration_s * frame_rate);
   int last_frame = 0;
   for (const TrackMeta& t : tracks) last_frame = std::max(last_frame, t.final_frame);
-  if (spec.end_frame > last_frame) {
+  if (!(end_frame <= last_frame)) {
     where.Fail("duration_s",
                fmt::format("at most {} s (the recording's last frame is {}, start_frame {}, "
                            "{} Hz)",
@@ -87,6 +87,7 @@ ScenarioSpec LoadScenarioDocument(YAML::Node document, const fs::path& yaml_file
                            last_frame, spec.start_frame, yaml::FormatDouble(frame_rate)),
                yaml::FormatDouble(spec.duration_s));
   }
+  spec.end_frame = static_cast<int>(end_frame);
   spec.dataset_dir = root;
   return spec;
 }

@@ -289,10 +289,18 @@ SimulationTrace RunClosedLoop(const LoadedScenario& scenario, const SimulationSe
                                                        static_cast<std::uint64_t>(agent.track_id))));
         VehicleMeasurement m;
         m.track_id = agent.track_id;
-        m.position = position + sigma_position * Vec2(normal(rng), normal(rng));
-        m.velocity = Vec2(agent.vx, agent.vy) + sigma_velocity * Vec2(normal(rng), normal(rng));
-        Vec2 heading = Vec2(std::cos(agent.heading), std::sin(agent.heading)) +
-                       sigma_heading * Vec2(normal(rng), normal(rng));
+        // One draw per statement: the order of evaluating function arguments is unspecified
+        // (g++ and clang differ), so Vec2(normal(rng), normal(rng)) would give each compiler
+        // different noise. y is drawn before x, the order of the g++ builds that produced the
+        // published results.
+        const auto noise2 = [&](double sigma) {
+          const double y = normal(rng);
+          const double x = normal(rng);
+          return Vec2(sigma * x, sigma * y);
+        };
+        m.position = position + noise2(sigma_position);
+        m.velocity = Vec2(agent.vx, agent.vy) + noise2(sigma_velocity);
+        Vec2 heading = Vec2(std::cos(agent.heading), std::sin(agent.heading)) + noise2(sigma_heading);
         m.heading = heading.norm() > 1e-9 ? Vec2(heading.normalized()) : Vec2(1.0, 0.0);
         m.width = agent.width;
         m.length = agent.length;

@@ -432,8 +432,12 @@ void SyntheticLocation::BuildMap() {
     }
     prev_left = left_ids.back();
     prev_right = right_ids.back();
-    ramp_ways.emplace_back(AddWay(left_ids, "line_thin", "solid"),
-                           AddWay(right_ids, "line_thin", "solid"));
+    // Two statements, not two arguments: argument evaluation order is unspecified (g++ and clang
+    // differ), and the way ids must not depend on the compiler. Right first, as the committed
+    // dataset was written.
+    const std::int64_t right_way = AddWay(right_ids, "line_thin", "solid");
+    const std::int64_t left_way = AddWay(left_ids, "line_thin", "solid");
+    ramp_ways.emplace_back(left_way, right_way);
   }
 
   // Lanelets.

@@ -68,7 +68,9 @@ TEST_P(FuzzRegressionTest, EverySeedIsAccepted) {
   ASSERT_FALSE(seeds.empty()) << "no seeds in tests/fuzz/corpus/" << GetParam().name;
   for (const fs::path& seed : seeds) {
     const std::optional<Outcome> outcome = RunTarget(GetParam(), seed);
-    if (outcome) EXPECT_TRUE(outcome->accepted) << seed << ": " << outcome->error;
+    if (outcome) {
+      EXPECT_TRUE(outcome->accepted) << seed << ": " << outcome->error;
+    }
   }
 }
 
@@ -81,7 +83,9 @@ TEST_P(FuzzRegressionTest, EveryRegressionInputKeepsItsOutcome) {
     const std::optional<Outcome> outcome = RunTarget(GetParam(), input);
     if (!outcome) continue;
     EXPECT_EQ(outcome->accepted, expect_accepted) << input << ": " << outcome->error;
-    if (!outcome->accepted) EXPECT_FALSE(outcome->error.empty()) << input;
+    if (!outcome->accepted) {
+      EXPECT_FALSE(outcome->error.empty()) << input;
+    }
   }
 }
 

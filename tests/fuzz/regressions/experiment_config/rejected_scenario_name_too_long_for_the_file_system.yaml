@@ -1,0 +1,6 @@
+# A scenario file name of 300 characters: std::filesystem::exists threw filesystem_error
+# (ENAMETOOLONG) out of LoadExperimentConfig instead of a YamlError.
+name: long_name
+scenarios: [ssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssssss.yaml]
+planners:
+  - {name: idm_mobil, type: idm_mobil}
