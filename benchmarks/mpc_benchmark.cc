@@ -14,35 +14,21 @@
 
 #include "models/vehicle_models.h"
 #include "planners/mpc/mpc_planner.h"
+#include "tests/common/on_ramp.h"
 
 namespace merge {
 namespace {
 
-constexpr double kLaneWidth = 3.75;
+using testing::kLaneWidth;
 
 // Lane 0: 300 m merge lane along y = -1.875 (change allowed from 40 m); lane 1: target lane
 // along y = +1.875, x in [-100, 800].
 Road OnRamp() {
-  std::vector<Vec2> left0, right0, left1, right1;
-  for (double x = 0.0; x <= 300.0 + 1e-9; x += 5.0) {
-    left0.emplace_back(x, 0.0);
-    right0.emplace_back(x, -kLaneWidth);
-  }
-  for (double x = -100.0; x <= 800.0 + 1e-9; x += 10.0) {
-    left1.emplace_back(x, kLaneWidth);
-    right1.emplace_back(x, 0.0);
-  }
-  std::vector<Lane> lanes;
-  lanes.push_back(Lane::FromBoundaries(0, left0, right0, 10));
-  lanes.push_back(Lane::FromBoundaries(1, left1, right1, 11));
-  const double merge_p = lanes[0].length();
-  std::vector<std::vector<NeighborInterval>> neighbors(2);
-  neighbors[0].push_back(NeighborInterval{Side::kLeft, 1, 0.0, 40.0, false});
-  neighbors[0].push_back(NeighborInterval{Side::kLeft, 1, 40.0, merge_p, true});
-  neighbors[1].push_back(NeighborInterval{Side::kRight, 0, 100.0, 100.0 + merge_p, false});
-  std::vector<LaneAttributes> attributes(2);
-  attributes[0].ends = true;
-  return Road(std::move(lanes), std::move(attributes), std::move(neighbors));
+  return testing::OnRamp({.taper_m = 0.0,
+                          .sample_step_m = 5.0,
+                          .dashed_from_m = testing::kDashedFrom,
+                          .target_change_allowed = false,
+                          .is_onramp = false});
 }
 
 struct Agent {

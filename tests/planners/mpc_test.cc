@@ -20,91 +20,24 @@
 #include "planners/mpc/mpc_problem.h"
 #include "planners/registry.h"
 #include "scenarios/yaml_fields.h"
+#include "tests/common/on_ramp.h"
 
 namespace merge {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
-constexpr double kLaneWidth = 3.75;
-constexpr double kMergeLength = 300.0;  // [m] along x; the last kTaper metres narrow to 0.5 m
-constexpr double kTaper = 60.0;
-constexpr double kDashedFrom = 40.0;    // change allowed on the merge lane from here [m]
-constexpr double kTargetStartX = -100.0;
-constexpr double kEgoLength = 4.5;
-constexpr double kEgoWidth = 2.0;
+using testing::Agent;
+using testing::kDashedFrom;
+using testing::kEgoLength;
+using testing::kEgoWidth;
+using testing::kLaneWidth;
+using testing::kMergeLength;
+using testing::kPi;
+using testing::kTaper;
+using testing::kTargetStartX;
+using testing::ObserveAt;
+using testing::OnRamp;
+
 constexpr double kSimStep = 0.04;       // 25 Hz, the recordings' frame period
-
-// Lane 0: merge lane x in [0, 300], left boundary y = 0, right boundary y = -3.75 narrowing
-// smoothly over the last 60 m to y = -0.5 (lane ends, on-ramp). Lane 1: target lane to its left,
-// x in [-100, 800]. Change 0 -> 1 allowed for p >= 40 m (solid line before).
-Road OnRamp() {
-  std::vector<Vec2> left0, right0, left1, right1;
-  for (double x = 0.0; x <= kMergeLength + 1e-9; x += 5.0) {
-    left0.emplace_back(x, 0.0);
-    double y = -kLaneWidth;
-    if (x > kMergeLength - kTaper) {
-      const double s = (x - (kMergeLength - kTaper)) / kTaper;
-      y += (kLaneWidth - 0.5) * 0.5 * (1.0 - std::cos(kPi * s));
-    }
-    right0.emplace_back(x, y);
-  }
-  for (double x = kTargetStartX; x <= 800.0 + 1e-9; x += 10.0) {
-    left1.emplace_back(x, kLaneWidth);
-    right1.emplace_back(x, 0.0);
-  }
-  std::vector<Lane> lanes;
-  lanes.push_back(Lane::FromBoundaries(0, left0, right0, 10));
-  lanes.push_back(Lane::FromBoundaries(1, left1, right1, 11));
-  const double merge_p = lanes[0].length();
-  std::vector<std::vector<NeighborInterval>> neighbors(2);
-  neighbors[0].push_back(NeighborInterval{Side::kLeft, 1, 0.0, kDashedFrom, false});
-  neighbors[0].push_back(NeighborInterval{Side::kLeft, 1, kDashedFrom, merge_p, true});
-  neighbors[1].push_back(
-      NeighborInterval{Side::kRight, 0, -kTargetStartX, -kTargetStartX + merge_p, false});
-  std::vector<LaneAttributes> attributes(2);
-  attributes[0].ends = true;
-  attributes[0].is_onramp = true;
-  return Road(std::move(lanes), std::move(attributes), std::move(neighbors));
-}
-
-// A vehicle driving at constant speed along the centreline of its lane.
-struct Agent {
-  int id = 0;
-  int lane = 1;
-  double p = 0.0;
-  double v = 0.0;
-  double length = 4.5;
-  double width = 1.8;
-};
-
-Observation ObserveAt(const Road& road, double t, const EgoState& ego, const EgoControl& held,
-                      const std::vector<Agent>& agents, double period) {
-  Observation obs;
-  obs.time = t;
-  obs.ego.state = ego;
-  const VehiclePose pose = EgoGlobalPose(road, ego, held.dtheta);
-  obs.ego.position = pose.position;
-  obs.ego.heading = pose.heading;
-  obs.ego.dtheta = held.dtheta;
-  obs.ego.a = held.a;
-  obs.ego.length = kEgoLength;
-  obs.ego.width = kEgoWidth;
-  for (const Agent& agent : agents) {
-    const Lane& lane = road.lane(agent.lane);
-    VehicleMeasurement m;
-    m.track_id = agent.id;
-    m.position = lane.Position(agent.p);
-    m.heading = lane.Heading(agent.p);
-    m.velocity = agent.v * m.heading;
-    m.length = agent.length;
-    m.width = agent.width;
-    obs.others.push_back(m);
-  }
-  obs.road = &road;
-  obs.target_lane = 1;
-  obs.control_period = period;
-  return obs;
-}
 
 struct CallRecord {
   double t = 0.0;

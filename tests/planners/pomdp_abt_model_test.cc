@@ -20,38 +20,23 @@
 #include "scenarios/scenario.h"
 #include "scenarios/simulator.h"
 #include "scenarios/yaml_fields.h"
+#include "tests/common/on_ramp.h"
 
 namespace merge {
 namespace {
 
-constexpr double kLaneWidth = 3.75;
+using testing::kLaneWidth;
 constexpr double kPi = 3.14159265358979323846;
 
 // Lane 0: a 300 m merge lane that ends (left boundary y = 0); lane 1: the target lane on its
 // left (x from -100 to 800, so its p = x + 100). Change 0 -> 1 allowed from p = 40 m on; lane 1
 // has lane 0 on its right over [100, 400].
 Road OnRamp() {
-  std::vector<Vec2> left0, right0, left1, right1;
-  for (double x = 0.0; x <= 300.0 + 1e-9; x += 10.0) {
-    left0.emplace_back(x, 0.0);
-    right0.emplace_back(x, -kLaneWidth);
-  }
-  for (double x = -100.0; x <= 800.0 + 1e-9; x += 10.0) {
-    left1.emplace_back(x, kLaneWidth);
-    right1.emplace_back(x, 0.0);
-  }
-  std::vector<Lane> lanes;
-  lanes.push_back(Lane::FromBoundaries(0, left0, right0, 10));
-  lanes.push_back(Lane::FromBoundaries(1, left1, right1, 11));
-  const double merge_p = lanes[0].length();
-  std::vector<std::vector<NeighborInterval>> neighbors(2);
-  neighbors[0].push_back(NeighborInterval{Side::kLeft, 1, 0.0, 40.0, false});
-  neighbors[0].push_back(NeighborInterval{Side::kLeft, 1, 40.0, merge_p, true});
-  neighbors[1].push_back(NeighborInterval{Side::kRight, 0, 100.0, 100.0 + merge_p, true});
-  std::vector<LaneAttributes> attributes(2);
-  attributes[0].ends = true;
-  attributes[0].is_onramp = true;
-  return Road(std::move(lanes), std::move(attributes), std::move(neighbors));
+  return testing::OnRamp({.taper_m = 0.0,
+                          .sample_step_m = 10.0,
+                          .dashed_from_m = testing::kDashedFrom,
+                          .target_change_allowed = true,
+                          .is_onramp = true});
 }
 
 // Noise-free model parameters (Sigma = R = 0) with the paper's exact overlap test (no margin).

@@ -15,32 +15,20 @@
 #include "scenarios/scenario.h"
 #include "scenarios/simulator.h"
 #include "scenarios/yaml_fields.h"
+#include "tests/common/on_ramp.h"
 
 namespace merge {
 namespace {
 
-constexpr double kLaneWidth = 3.75;
+using testing::kLaneWidth;
 
 // Lane 0: 300 m merge lane that ends; lane 1 the target lane on its left (p = x + 100).
 Road OnRamp() {
-  std::vector<Vec2> left0, right0, left1, right1;
-  for (double x = 0.0; x <= 300.0 + 1e-9; x += 10.0) {
-    left0.emplace_back(x, 0.0);
-    right0.emplace_back(x, -kLaneWidth);
-  }
-  for (double x = -100.0; x <= 800.0 + 1e-9; x += 10.0) {
-    left1.emplace_back(x, kLaneWidth);
-    right1.emplace_back(x, 0.0);
-  }
-  std::vector<Lane> lanes;
-  lanes.push_back(Lane::FromBoundaries(0, left0, right0, 10));
-  lanes.push_back(Lane::FromBoundaries(1, left1, right1, 11));
-  std::vector<std::vector<NeighborInterval>> neighbors(2);
-  neighbors[0].push_back(NeighborInterval{Side::kLeft, 1, 0.0, lanes[0].length(), true});
-  neighbors[1].push_back(NeighborInterval{Side::kRight, 0, 100.0, 400.0, true});
-  std::vector<LaneAttributes> attributes(2);
-  attributes[0].ends = true;
-  return Road(std::move(lanes), std::move(attributes), std::move(neighbors));
+  return testing::OnRamp({.taper_m = 0.0,
+                          .sample_step_m = 10.0,
+                          .dashed_from_m = 0.0,
+                          .target_change_allowed = true,
+                          .is_onramp = false});
 }
 
 // A simple world: the ego integrates the paper's model exactly, the other vehicles drive at
