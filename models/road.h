@@ -2,6 +2,7 @@
 // The road: the set of m lanes and their neighbour relations as functions of p (paper,
 // Topology Discretization: "neighbor lane relations at each lane segment").
 
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -26,9 +27,14 @@ struct NeighborInterval {
 /// Static lane attributes read from the map.
 struct LaneAttributes {
   bool ends = false;           ///< the lane ends with no successor (e.g. merge lane taper)
-  bool is_onramp = false;      ///< lanelets tagged onramp / the merge lane
-  bool is_shoulder = false;    ///< emergency lane (hard shoulder)
-  double speed_limit_mps = 0;  ///< 0 when the map has none
+  bool is_onramp = false;       ///< lanelets tagged onramp / the merge lane
+  bool is_offramp = false;      ///< lanelets tagged offramp (exit ramp, deceleration lane)
+  bool is_interchange = false;  ///< lanelets tagged interchange (motorway-to-motorway connector)
+  bool is_shoulder = false;     ///< emergency lane (hard shoulder)
+  /// The lowest speed limit over the lane [m/s]; +infinity when there is none (speed_limit=none
+  /// on every tagged lanelet, or no tag at all: speed_limit_tagged says which). Never 0.
+  double speed_limit_mps = std::numeric_limits<double>::infinity();
+  bool speed_limit_tagged = false;  ///< some lanelet of the lane has a speed_limit tag
 };
 
 class Road {

@@ -1,5 +1,7 @@
 # merge::scenarios — lanelet2 map reader, ExiD recording reader, scenario definitions, simulator.
-file(GLOB MERGE_SCENARIOS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
+# mining/: the merge miner (every on-ramp merge of a dataset as a scenario) and scenario indexes.
+file(GLOB MERGE_SCENARIOS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc
+     ${CMAKE_CURRENT_SOURCE_DIR}/mining/*.cc)
 add_library(merge_scenarios ${MERGE_SCENARIOS_SOURCES})
 add_library(merge::scenarios ALIAS merge_scenarios)
 target_include_directories(merge_scenarios PUBLIC ${MERGE_SOURCE_ROOT} PRIVATE ${GeographicLib_INCLUDE_DIRS})

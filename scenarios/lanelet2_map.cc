@@ -11,6 +11,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <iterator>
+#include <limits>
 #include <pugixml.hpp>
 #include <sstream>
 
@@ -177,12 +178,37 @@ class MapParser {
       }
       MapLanelet lanelet;
       lanelet.id = id;
+      ReadKnownTags(element, &lanelet);
       lanelet.tags = std::move(tags);
       lanelet.left_way = BoundWay(element, id, "left");
       lanelet.right_way = BoundWay(element, id, "right");
       OrientBounds(element, &lanelet);
       if (!map_.lanelets.emplace(id, std::move(lanelet)).second) {
         throw MapError(fmt::format("{}: duplicate lanelet relation id {}", Where(element), id));
+      }
+    }
+  }
+
+  // Parses the lanelet tags the bench reads (see the header); a malformed value names the line
+  // of its <tag> element.
+  void ReadKnownTags(const pugi::xml_node& element, MapLanelet* lanelet) const {
+    for (pugi::xml_node tag = element.child("tag"); tag; tag = tag.next_sibling("tag")) {
+      const std::string key = tag.attribute("k").value();
+      const std::string value = tag.attribute("v").value();
+      bool* flag = key == "one_way"       ? &lanelet->one_way
+                   : key == "onramp"      ? &lanelet->onramp
+                   : key == "offramp"     ? &lanelet->offramp
+                   : key == "interchange" ? &lanelet->interchange
+                                          : nullptr;
+      try {
+        if (flag != nullptr) {
+          *flag = ParseYesNo(value);
+        } else if (key == "speed_limit") {
+          lanelet->speed_limit_mps = ParseSpeedLimit(value);
+        }
+      } catch (const std::invalid_argument& error) {
+        throw MapError(fmt::format("{}: lanelet relation {}: tag '{}': {}", Where(tag),
+                                   lanelet->id, key, error.what()));
       }
     }
   }
@@ -367,7 +393,30 @@ Lanelet2Map LoadLanelet2Map(const std::string& osm_path, const UtmOrigin& origin
   return ParseLanelet2Map(text, osm_path, origin);
 }
 
+namespace {
+
+std::string LowerTrimmed(const std::string& text) {
+  std::string out;
+  for (char c : text) {
+    if (!std::isspace(static_cast<unsigned char>(c))) {
+      out.push_back(static_cast<char>(std::tolower(static_cast<unsigned char>(c))));
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+bool ParseYesNo(const std::string& text) {
+  const std::string value = LowerTrimmed(text);
+  if (value == "yes" || value == "true" || value == "1") return true;
+  if (value == "no" || value == "false" || value == "0") return false;
+  throw std::invalid_argument("'" + text + "' is not yes or no (also true/false, 1/0)");
+}
+
 double ParseSpeedLimit(const std::string& text) {
+  // Real ExiD maps tag Autobahn sections without a limit speed_limit="none".
+  if (LowerTrimmed(text) == "none") return std::numeric_limits<double>::infinity();
   std::size_t begin = 0;
   while (begin < text.size() && std::isspace(static_cast<unsigned char>(text[begin]))) ++begin;
   std::size_t end = begin;
@@ -378,7 +427,8 @@ double ParseSpeedLimit(const std::string& text) {
   double value = 0.0;
   const auto [ptr, ec] = std::from_chars(text.data() + begin, text.data() + end, value);
   if (end == begin || ec != std::errc() || ptr != text.data() + end || !std::isfinite(value)) {
-    throw std::invalid_argument("speed limit '" + text + "' is not a number with optional unit");
+    throw std::invalid_argument("speed limit '" + text +
+                                "' is neither 'none' nor a number with optional unit");
   }
   std::string unit;
   for (std::size_t i = end; i < text.size(); ++i) {

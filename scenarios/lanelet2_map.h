@@ -11,6 +11,14 @@
 //                       and one of role `right`, plus tags (subtype highway / emergency_lane,
 //                       location, one_way, speed_limit, region, ...). Other relations
 //                       (regulatory elements, multipolygons) are skipped.
+// Lanelet tags. Every tag is kept in MapLanelet::tags; an unknown tag is never an error. The
+// tags the bench reads are validated here, and a malformed value is an error naming its line:
+//   speed_limit           "100", "100 km/h", "27.8 m/s", "60 mph", or "none" (Autobahn sections
+//                         without a limit, as real ExiD maps tag them: no limit, never 0)
+//   one_way, onramp,      yes / no (also true / false, 1 / 0)
+//   offramp, interchange
+// type, subtype, region and location are free text (subtype highway / emergency_lane is read by
+// the road builder).
 // Node, way and relation ids are independent 64-bit namespaces (real ExiD maps reuse the same
 // numbers for a node and a way), so each element type has its own id table.
 //
@@ -29,6 +37,7 @@
 
 #include <cstdint>
 #include <map>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <unordered_map>
@@ -94,6 +103,14 @@ struct MapLanelet {
   std::vector<std::int64_t> right_nodes;
   OsmTags tags;  ///< all tags of the relation
 
+  // The known tags, parsed and validated by the reader (see the header).
+  /// speed_limit [m/s]: +infinity for "none" (no limit); std::nullopt when the tag is absent.
+  std::optional<double> speed_limit_mps;
+  bool one_way = true;       ///< one_way (lanelet2's default for a lanelet without it: yes)
+  bool onramp = false;       ///< onramp=yes: an entry ramp or acceleration lane
+  bool offramp = false;      ///< offramp=yes: an exit ramp or deceleration lane
+  bool interchange = false;  ///< interchange=yes: a connector between two motorways
+
   std::string subtype() const { return TagOr(tags, "subtype"); }
 };
 
@@ -128,8 +145,12 @@ Lanelet2Map ParseLanelet2Map(const std::string& xml_text, const std::string& sou
                              const UtmOrigin& origin);
 
 /// lanelet2 speed_limit value ("100", "100 km/h", "27.8 m/s", "60 mph"; no unit means km/h)
-/// in m/s. Throws std::invalid_argument if the text is not a non-negative number with one of
-/// these units.
+/// in m/s; "none" (any case) is no limit: +infinity. Throws std::invalid_argument if the text is
+/// neither "none" nor a non-negative number with one of these units.
 double ParseSpeedLimit(const std::string& text);
+
+/// An OSM boolean tag value: yes / true / 1 -> true, no / false / 0 -> false. Throws
+/// std::invalid_argument for anything else.
+bool ParseYesNo(const std::string& text);
 
 }  // namespace merge

@@ -202,21 +202,18 @@ Road BuildRoad(const Lanelet2Map& map) {
 
     LaneAttributes lane_attributes;
     lane_attributes.ends = Lookup(graph.successors, chain.back()).empty();
-    double speed_limit = std::numeric_limits<double>::infinity();
     for (std::int64_t id : chain) {
       const MapLanelet& lanelet = map.lanelet(id);
-      if (IsYes(TagOr(lanelet.tags, "onramp"))) lane_attributes.is_onramp = true;
+      lane_attributes.is_onramp |= lanelet.onramp;
+      lane_attributes.is_offramp |= lanelet.offramp;
+      lane_attributes.is_interchange |= lanelet.interchange;
       if (lanelet.subtype() == "emergency_lane") lane_attributes.is_shoulder = true;
-      const auto limit = lanelet.tags.find("speed_limit");
-      if (limit != lanelet.tags.end()) {
-        try {
-          speed_limit = std::min(speed_limit, ParseSpeedLimit(limit->second));
-        } catch (const std::invalid_argument& error) {
-          throw MapError(fmt::format("{}: lanelet relation {}: {}", map.source, id, error.what()));
-        }
+      if (lanelet.speed_limit_mps) {
+        lane_attributes.speed_limit_tagged = true;
+        lane_attributes.speed_limit_mps =
+            std::min(lane_attributes.speed_limit_mps, *lanelet.speed_limit_mps);
       }
     }
-    lane_attributes.speed_limit_mps = std::isfinite(speed_limit) ? speed_limit : 0.0;
     attributes.push_back(lane_attributes);
   }
 

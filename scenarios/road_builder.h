@@ -16,9 +16,11 @@
 //
 // Lane attributes (documented rules):
 //   ends        the lane's last lanelet has no successor (e.g. the merge lane's taper).
-//   is_onramp   some lanelet of the lane has the tag onramp=yes (also true/1).
+//   is_onramp   some lanelet of the lane has the tag onramp=yes (also true/1); likewise
+//               is_offramp (offramp=yes) and is_interchange (interchange=yes).
 //   is_shoulder some lanelet of the lane has subtype=emergency_lane.
-//   speed_limit the smallest speed_limit tag over the lane's lanelets (lanelet2 units; none: 0).
+//   speed_limit the smallest speed_limit tag over the lane's lanelets [m/s]; +infinity when
+//               every tag says none or the lane has no tag (speed_limit_tagged tells which).
 // Neighbour intervals: for each lanelet of a lane with a neighbour lanelet on a side, the
 // lanelet's p span on the owning lane; consecutive spans with the same neighbour lane and the
 // same change_allowed are merged. change_allowed is lanelet2's lane-change rule for the shared
@@ -57,8 +59,8 @@ std::vector<std::vector<std::int64_t>> BuildLaneChains(const Lanelet2Map& map,
 bool LaneChangeAllowed(const Lanelet2Map& map, std::int64_t lanelet_id, Side side);
 
 /// The road of a map. Throws MapError (naming the map and the lanelets) if a lane cannot be
-/// built (e.g. a bound collapses to a single point), is longer than 50 km (a misplaced node) or a
-/// speed_limit tag is malformed.
+/// built (e.g. a bound collapses to a single point) or is longer than 50 km (a misplaced node).
+/// Tag values were validated by the map reader.
 Road BuildRoad(const Lanelet2Map& map);
 
 /// A loaded map: the raw lanelet2 structure (ids, tags) and the road built from it.

@@ -13,6 +13,7 @@ endfunction()
 
 merge_add_test_dir(models merge::models fcl)
 merge_add_test_dir(scenarios merge::scenarios)
+merge_add_test_dir(scenarios/mining merge::scenarios)
 merge_add_test_dir(metrics merge::metrics)
 merge_add_test_dir(planners merge::planners)
 merge_add_test_dir(experiments merge::experiments)

@@ -31,7 +31,8 @@ maps:
     - {file: maps/duplicate_lanelet_id.osm, error: ["duplicate_lanelet_id.osm:60:", "duplicate lanelet relation id 10"]}
     - {file: maps/bound_single_point.osm, error: ["bound_single_point.osm:51:", "lanelet relation 10: right bound way 3 has 1 point(s), a bound needs at least two"]}
     - {file: maps/zero_area_lanelet.osm, error: ["zero_area_lanelet.osm:50:", "lanelet relation 10 has zero area"]}
-    - {file: maps/bad_speed_limit.osm, error: ["lanelet relation 10: speed limit 'fast' is not a number"]}
+    - {file: maps/bad_speed_limit.osm, error: ["bad_speed_limit.osm:57:", "lanelet relation 10: tag 'speed_limit': speed limit 'fast' is neither 'none' nor a number"]}
+    - {file: maps/bad_onramp_flag.osm, error: ["bad_onramp_flag.osm:57:", "lanelet relation 10: tag 'onramp': 'maybe' is not yes or no"]}
     - {file: maps/no_such_map.osm, missing: true, error: ["cannot open map file"]}
 
 # ReadRecording on the small dataset's three files with the case's file in place of the one its

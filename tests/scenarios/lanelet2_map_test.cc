@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -64,6 +65,10 @@ TEST(ParseSpeedLimitTest, UnitsOfLanelet2) {
   EXPECT_NEAR(ParseSpeedLimit("80kmh"), 80.0 / 3.6, 1e-12);
   EXPECT_NEAR(ParseSpeedLimit("27.5 m/s"), 27.5, 1e-12);
   EXPECT_NEAR(ParseSpeedLimit("60 mph"), 26.8224, 1e-9);
+  // Autobahn sections without a limit (real ExiD maps): no limit, never 0, never an error.
+  EXPECT_EQ(ParseSpeedLimit("none"), std::numeric_limits<double>::infinity());
+  EXPECT_EQ(ParseSpeedLimit(" None "), std::numeric_limits<double>::infinity());
+  EXPECT_THROW(ParseSpeedLimit("nonesuch"), std::invalid_argument);
   EXPECT_THROW(ParseSpeedLimit("fast"), std::invalid_argument);
   EXPECT_THROW(ParseSpeedLimit("-5"), std::invalid_argument);
   EXPECT_THROW(ParseSpeedLimit("50 knots"), std::invalid_argument);

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <ostream>
 #include <string>
@@ -380,7 +381,9 @@ TEST(RoadBuilderTest, ShoulderAttributeAndBadSpeedLimit) {
   ASSERT_EQ(road.num_lanes(), 2);
   EXPECT_FALSE(road.attributes(0).is_shoulder);
   EXPECT_TRUE(road.attributes(1).is_shoulder);
-  EXPECT_EQ(road.attributes(0).speed_limit_mps, 0.0);  // no speed_limit tag
+  // No speed_limit tag: no limit (never 0), and untagged.
+  EXPECT_EQ(road.attributes(0).speed_limit_mps, std::numeric_limits<double>::infinity());
+  EXPECT_FALSE(road.attributes(0).speed_limit_tagged);
   ExpectWidth(road.lane(1), 0.0, 80.0, 2.5);
   ASSERT_EQ(road.neighbors(1).size(), 1u);
   ExpectInterval(road.neighbors(1)[0], Side::kLeft, 0, 0.0, 80.0, false);
