@@ -873,6 +873,12 @@ enum class Sink : std::uint8_t {
   kListDouble,
   kListInt64,
   kListInt,
+  // Columns left out by ReadOptions::columns: a default value per row, the cell unread.
+  kFillInt,     // 0
+  kFillId,      // -1
+  kFillDouble,  // 0.0
+  kFillNan,     // NaN
+  kFillList,    // empty list
 };
 
 struct ColumnSink {
@@ -895,16 +901,17 @@ struct TrackParseState {
 
 }  // namespace
 
-Recording ReadRecording(const RecordingFiles& files) {
+Recording ReadRecording(const RecordingFiles& files, const ReadOptions& options) {
   const MappedFile recording_meta(files.recording_meta);
   const MappedFile tracks_meta(files.tracks_meta);
   const MappedFile tracks(files.tracks);
   return ParseRecording({recording_meta.text(), tracks_meta.text(), tracks.text(),
                          files.recording_meta.string(), files.tracks_meta.string(),
-                         files.tracks.string()});
+                         files.tracks.string()},
+                        options);
 }
 
-Recording ParseRecording(const RecordingTexts& texts) {
+Recording ParseRecording(const RecordingTexts& texts, const ReadOptions& options) {
   RecordingMeta meta = ParseRecordingMeta(texts.recording_meta, texts.recording_meta_name);
   TracksMetaWithLines tracks_meta =
       ParseTracksMetaWithLines(texts.tracks_meta, texts.tracks_meta_name, meta.recording_id);
@@ -973,6 +980,30 @@ Recording ParseRecording(const RecordingTexts& texts) {
   const bool has_road = bind("odrRoadId", Sink::kId, &rows.odr_road_id, false);
   const bool has_section = bind("odrSectionNo", Sink::kId, &rows.odr_section_no, false);
   const bool has_lane = bind("odrLaneId", Sink::kId, &rows.odr_lane_id, false);
+  if (!options.columns.empty()) {
+    // Columns not asked for: fill with a default instead of parsing the cell.
+    for (std::size_t c = 0; c < sinks.size(); ++c) {
+      const std::string_view name = csv.header()[c];
+      if (name == "trackId" || name == "frame" ||
+          std::find(options.columns.begin(), options.columns.end(), name) !=
+              options.columns.end()) {
+        continue;
+      }
+      ColumnSink& s = sinks[c];
+      switch (s.kind) {
+        case Sink::kInt: s.kind = Sink::kFillInt; break;
+        case Sink::kId: s.kind = Sink::kFillId; break;
+        case Sink::kDouble:
+        case Sink::kSize:
+        case Sink::kHeading: s.kind = Sink::kFillDouble; break;
+        case Sink::kDoubleOrNan: s.kind = Sink::kFillNan; break;
+        case Sink::kListDouble:
+        case Sink::kListInt64:
+        case Sink::kListInt: s.kind = Sink::kFillList; break;
+        default: break;
+      }
+    }
+  }
 
   // Track id -> index into tracks_meta, dense when ids are small.
   const auto& metas = tracks_meta.tracks;
@@ -1041,6 +1072,23 @@ Recording ParseRecording(const RecordingTexts& texts) {
           break;
         case Sink::kListInt:
           ParseListCell(csv, c, cell, s.list_ints);
+          break;
+        case Sink::kFillInt:
+          s.ints->push_back(0);
+          break;
+        case Sink::kFillId:
+          s.ints->push_back(-1);
+          break;
+        case Sink::kFillDouble:
+          s.doubles->push_back(0.0);
+          break;
+        case Sink::kFillNan:
+          s.doubles->push_back(std::numeric_limits<double>::quiet_NaN());
+          break;
+        case Sink::kFillList:
+          if (s.list_doubles != nullptr) s.list_doubles->offsets.push_back(s.list_doubles->offsets.back());
+          if (s.list_int64s != nullptr) s.list_int64s->offsets.push_back(s.list_int64s->offsets.back());
+          if (s.list_ints != nullptr) s.list_ints->offsets.push_back(s.list_ints->offsets.back());
           break;
       }
     }

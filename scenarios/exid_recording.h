@@ -303,11 +303,21 @@ RecordingMeta ReadRecordingMeta(const std::filesystem::path& file);
 /// recordingId must equal it.
 std::vector<TrackMeta> ReadTracksMeta(const std::filesystem::path& file,
                                       int expected_recording_id = -1);
+/// What ReadRecording parses of tracks.csv. Parsing only the columns a tool needs (the merge
+/// miner reads 12 of 36) makes a read several times faster.
+struct ReadOptions {
+  /// tracks.csv columns to parse, by their dataset names; empty: all. trackId and frame are
+  /// always parsed. The file must still have every required column (the format is checked), but
+  /// the cells of the others are not parsed or validated: they read as 0 (ids as -1, lead*
+  /// values as NaN, lists as empty).
+  std::vector<std::string> columns;
+};
+
 /// Reads all three files and cross-checks them: every row's recordingId matches the meta, every
 /// track of tracks.csv is in tracksMeta and vice versa, frames are in [0, kMaxFrame] and strictly
 /// increase within a track, and each track's first/last frame and row count match tracksMeta. Throws
 /// RecordingFormatError naming the file, line and column.
-Recording ReadRecording(const RecordingFiles& files);
+Recording ReadRecording(const RecordingFiles& files, const ReadOptions& options = {});
 /// ReadRecording(RecordingFilesIn(data_folder, recording_id)).
 Recording ReadRecording(const std::filesystem::path& data_folder, int recording_id);
 
@@ -328,7 +338,7 @@ std::vector<TrackMeta> ParseTracksMeta(std::string_view text, const std::string&
                                        int expected_recording_id = -1);
 /// As ReadRecording, from the three files' texts (the same parser; ReadRecording maps the files
 /// and calls this).
-Recording ParseRecording(const RecordingTexts& texts);
+Recording ParseRecording(const RecordingTexts& texts, const ReadOptions& options = {});
 
 // ---- Writing -----------------------------------------------------------------------------------
 

@@ -268,10 +268,13 @@ bool SimulateAttempt(const SyntheticLocation& location, const SyntheticScenario&
 GeneratedRecording GenerateRecording(const SyntheticLocation& location, const SyntheticScenario& spec,
                                      const GeneratorParams& params = GeneratorParams());
 
-/// The scenario YAML (merge::ScenarioSpec of scenarios/scenario.h, written by its Serialize
-/// visitor) for a generated recording, preceded by comment lines with the summary; dataset_dir is
-/// written as given (relative to the YAML file's folder).
-std::string ScenarioYaml(const SyntheticScenario& spec, const GeneratedRecording& generated,
-                         const std::string& dataset_dir);
+/// The scenario YAML (merge::ScenarioSpec of scenarios/scenario.h) for a generated recording:
+/// its fields are what the merge miner (scenarios/mining/merge_miner.h, default parameters)
+/// finds for the scripted merger on the location's map, so the shipped scenarios are miner
+/// output; preceded by comment lines with the generator's summary. dataset_dir is written as
+/// given (relative to the YAML file's folder). Throws GenerationError if the miner does not find
+/// the merger's merge.
+std::string ScenarioYaml(const SyntheticLocation& location, const SyntheticScenario& spec,
+                         const GeneratedRecording& generated, const std::string& dataset_dir);
 
 }  // namespace merge::synthetic

@@ -310,8 +310,11 @@ TEST(SyntheticDataset, ScenarioEgoTracksStartOnTheAccelerationLane) {
     const SynthLanelet& first_accel = Location().LaneletAtStation(Corridor::kMerge, p.accel_start + 1);
     EXPECT_EQ(row->lanelet_id[0], first_accel.id) << yaml;
     EXPECT_LT(row->lon_lanelet_pos[0], 10.0) << yaml;
-    // The target lanelet is the right main lane beside it.
-    EXPECT_EQ(map.lanelet(scenario.target_lanelet_id).right_way, first_accel.left_way);
+    // The target lanelet is on the right main lane beside it.
+    const Road road = BuildRoad(map);
+    const std::int64_t beside = Location().LaneletAtStation(Corridor::kRightMain, p.accel_start + 1).id;
+    EXPECT_EQ(map.lanelet(beside).right_way, first_accel.left_way);
+    EXPECT_EQ(road.LaneOfLanelet(scenario.target_lanelet_id), road.LaneOfLanelet(beside));
   }
 }
 
@@ -334,7 +337,7 @@ TEST(SyntheticDataset, CommittedFilesAreWhatTheGeneratorWrites) {
     EXPECT_EQ(ReadText(fresh.tracks_meta), ReadText(committed.tracks_meta));
     EXPECT_TRUE(ReadText(fresh.tracks) == ReadText(committed.tracks))
         << "recording " << spec.recording_id << " differs from the generator's output";
-    const std::string yaml = ScenarioYaml(spec, generated, "../../data/exid_synthetic");
+    const std::string yaml = ScenarioYaml(loc, spec, generated, "../../data/exid_synthetic");
     EXPECT_EQ(yaml, ReadText(kScenarioDir / ("scenario" + std::to_string(index + 1) + ".yaml")));
   }
   fs::remove_all(tmp);
