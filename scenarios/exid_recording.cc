@@ -516,46 +516,65 @@ void TrackColumns::AppendRow(const TrackRow& r) {
   odr_lane_id.push_back(r.odr_lane_id);
 }
 
+bool TrackColumns::Complete() const {
+  const std::size_t n = size();
+  for (std::size_t s :
+       {track_lifetime.size(), x_center.size(), y_center.size(), heading.size(), width.size(),
+        length.size(), x_velocity.size(), y_velocity.size(), x_acceleration.size(),
+        y_acceleration.size(), lon_velocity.size(), lat_velocity.size(), lon_acceleration.size(),
+        lat_acceleration.size(), traveled_distance.size(), lat_lane_center_offset.size(),
+        lane_width.size(), lanelet_id.size(), lane_change.size(), lon_lanelet_pos.size(),
+        lanelet_length.size(), lead_dhw.size(), lead_dv.size(), lead_thw.size(), lead_ttc.size(),
+        lead_id.size(), rear_id.size(), left_lead_id.size(), left_rear_id.size(),
+        left_alongside_id.size(), right_lead_id.size(), right_rear_id.size(),
+        right_alongside_id.size(), odr_road_id.size(), odr_section_no.size(),
+        odr_lane_id.size()}) {
+    if (s != n) return false;
+  }
+  return true;
+}
+
+// Absent columns (ReadOptions) keep TrackRow's defaults.
 TrackRow TrackColumns::Row(std::size_t i) const {
   TrackRow r;
-  r.track_id = track_id[i];
-  r.frame = frame[i];
-  r.track_lifetime = track_lifetime[i];
-  r.x_center = x_center[i];
-  r.y_center = y_center[i];
-  r.heading = heading[i];
-  r.width = width[i];
-  r.length = length[i];
-  r.x_velocity = x_velocity[i];
-  r.y_velocity = y_velocity[i];
-  r.x_acceleration = x_acceleration[i];
-  r.y_acceleration = y_acceleration[i];
-  r.lon_velocity = lon_velocity[i];
-  r.lat_velocity = lat_velocity[i];
-  r.lon_acceleration = lon_acceleration[i];
-  r.lat_acceleration = lat_acceleration[i];
-  r.traveled_distance = traveled_distance[i];
-  r.lat_lane_center_offset = lat_lane_center_offset[i];
-  r.lane_width = lane_width[i];
-  r.lanelet_id = lanelet_id[i];
-  r.lane_change = lane_change[i];
-  r.lon_lanelet_pos = lon_lanelet_pos[i];
-  r.lanelet_length = lanelet_length[i];
-  r.lead_dhw = lead_dhw[i];
-  r.lead_dv = lead_dv[i];
-  r.lead_thw = lead_thw[i];
-  r.lead_ttc = lead_ttc[i];
-  r.lead_id = lead_id[i];
-  r.rear_id = rear_id[i];
-  r.left_lead_id = left_lead_id[i];
-  r.left_rear_id = left_rear_id[i];
-  r.left_alongside_id = left_alongside_id[i];
-  r.right_lead_id = right_lead_id[i];
-  r.right_rear_id = right_rear_id[i];
-  r.right_alongside_id = right_alongside_id[i];
-  r.odr_road_id = odr_road_id[i];
-  r.odr_section_no = odr_section_no[i];
-  r.odr_lane_id = odr_lane_id[i];
+  r.track_id = track_id.size() == 0 ? r.track_id : track_id[i];
+  r.frame = frame.size() == 0 ? r.frame : frame[i];
+  r.track_lifetime = track_lifetime.size() == 0 ? r.track_lifetime : track_lifetime[i];
+  r.x_center = x_center.size() == 0 ? r.x_center : x_center[i];
+  r.y_center = y_center.size() == 0 ? r.y_center : y_center[i];
+  r.heading = heading.size() == 0 ? r.heading : heading[i];
+  r.width = width.size() == 0 ? r.width : width[i];
+  r.length = length.size() == 0 ? r.length : length[i];
+  r.x_velocity = x_velocity.size() == 0 ? r.x_velocity : x_velocity[i];
+  r.y_velocity = y_velocity.size() == 0 ? r.y_velocity : y_velocity[i];
+  r.x_acceleration = x_acceleration.size() == 0 ? r.x_acceleration : x_acceleration[i];
+  r.y_acceleration = y_acceleration.size() == 0 ? r.y_acceleration : y_acceleration[i];
+  r.lon_velocity = lon_velocity.size() == 0 ? r.lon_velocity : lon_velocity[i];
+  r.lat_velocity = lat_velocity.size() == 0 ? r.lat_velocity : lat_velocity[i];
+  r.lon_acceleration = lon_acceleration.size() == 0 ? r.lon_acceleration : lon_acceleration[i];
+  r.lat_acceleration = lat_acceleration.size() == 0 ? r.lat_acceleration : lat_acceleration[i];
+  r.traveled_distance = traveled_distance.size() == 0 ? r.traveled_distance : traveled_distance[i];
+  r.lat_lane_center_offset = lat_lane_center_offset.size() == 0 ? r.lat_lane_center_offset : lat_lane_center_offset[i];
+  r.lane_width = lane_width.size() == 0 ? r.lane_width : lane_width[i];
+  r.lanelet_id = lanelet_id.size() == 0 ? r.lanelet_id : lanelet_id[i];
+  r.lane_change = lane_change.size() == 0 ? r.lane_change : lane_change[i];
+  r.lon_lanelet_pos = lon_lanelet_pos.size() == 0 ? r.lon_lanelet_pos : lon_lanelet_pos[i];
+  r.lanelet_length = lanelet_length.size() == 0 ? r.lanelet_length : lanelet_length[i];
+  r.lead_dhw = lead_dhw.size() == 0 ? r.lead_dhw : lead_dhw[i];
+  r.lead_dv = lead_dv.size() == 0 ? r.lead_dv : lead_dv[i];
+  r.lead_thw = lead_thw.size() == 0 ? r.lead_thw : lead_thw[i];
+  r.lead_ttc = lead_ttc.size() == 0 ? r.lead_ttc : lead_ttc[i];
+  r.lead_id = lead_id.size() == 0 ? r.lead_id : lead_id[i];
+  r.rear_id = rear_id.size() == 0 ? r.rear_id : rear_id[i];
+  r.left_lead_id = left_lead_id.size() == 0 ? r.left_lead_id : left_lead_id[i];
+  r.left_rear_id = left_rear_id.size() == 0 ? r.left_rear_id : left_rear_id[i];
+  r.left_alongside_id = left_alongside_id.size() == 0 ? r.left_alongside_id : left_alongside_id[i];
+  r.right_lead_id = right_lead_id.size() == 0 ? r.right_lead_id : right_lead_id[i];
+  r.right_rear_id = right_rear_id.size() == 0 ? r.right_rear_id : right_rear_id[i];
+  r.right_alongside_id = right_alongside_id.size() == 0 ? r.right_alongside_id : right_alongside_id[i];
+  r.odr_road_id = odr_road_id.size() == 0 ? r.odr_road_id : odr_road_id[i];
+  r.odr_section_no = odr_section_no.size() == 0 ? r.odr_section_no : odr_section_no[i];
+  r.odr_lane_id = odr_lane_id.size() == 0 ? r.odr_lane_id : odr_lane_id[i];
   return r;
 }
 
@@ -578,8 +597,12 @@ Recording::Recording(RecordingMeta meta, std::vector<TrackMeta> tracks, TrackCol
       fail(fmt::format("track {} is listed twice", tracks_[i].track_id));
     }
   }
-  // Every list and scalar column must have one entry per row.
+  // Every list and scalar column must have one entry per row, or none (a column not read, see
+  // ReadOptions); trackId and frame always have one.
   const std::size_t n = rows_.frame.size();
+  if (rows_.track_id.size() != n) {
+    fail(fmt::format("columns of unequal length ({} track ids vs {} frames)", rows_.track_id.size(), n));
+  }
   const std::array<std::size_t, 39> sizes = {
       rows_.track_id.size(), rows_.frame.size(), rows_.track_lifetime.size(),
       rows_.x_center.size(), rows_.y_center.size(), rows_.heading.size(), rows_.width.size(),
@@ -595,7 +618,7 @@ Recording::Recording(RecordingMeta meta, std::vector<TrackMeta> tracks, TrackCol
       rows_.right_alongside_id.size(), rows_.odr_road_id.size(), rows_.odr_section_no.size(),
       rows_.odr_lane_id.size(), n};
   for (std::size_t s : sizes) {
-    if (s != n) fail(fmt::format("columns of unequal length ({} vs {} rows)", s, n));
+    if (s != n && s != 0) fail(fmt::format("columns of unequal length ({} vs {} rows)", s, n));
   }
   if (n > std::numeric_limits<std::uint32_t>::max()) fail("more than 2^32 rows");
 
@@ -873,12 +896,6 @@ enum class Sink : std::uint8_t {
   kListDouble,
   kListInt64,
   kListInt,
-  // Columns left out by ReadOptions::columns: a default value per row, the cell unread.
-  kFillInt,     // 0
-  kFillId,      // -1
-  kFillDouble,  // 0.0
-  kFillNan,     // NaN
-  kFillList,    // empty list
 };
 
 struct ColumnSink {
@@ -981,27 +998,15 @@ Recording ParseRecording(const RecordingTexts& texts, const ReadOptions& options
   const bool has_section = bind("odrSectionNo", Sink::kId, &rows.odr_section_no, false);
   const bool has_lane = bind("odrLaneId", Sink::kId, &rows.odr_lane_id, false);
   if (!options.columns.empty()) {
-    // Columns not asked for: fill with a default instead of parsing the cell.
+    // Columns not asked for stay empty (absent): their cells are not parsed.
     for (std::size_t c = 0; c < sinks.size(); ++c) {
       const std::string_view name = csv.header()[c];
-      if (name == "trackId" || name == "frame" ||
+      if (name == "trackId" || name == "frame" || name == "recordingId" ||
           std::find(options.columns.begin(), options.columns.end(), name) !=
               options.columns.end()) {
         continue;
       }
-      ColumnSink& s = sinks[c];
-      switch (s.kind) {
-        case Sink::kInt: s.kind = Sink::kFillInt; break;
-        case Sink::kId: s.kind = Sink::kFillId; break;
-        case Sink::kDouble:
-        case Sink::kSize:
-        case Sink::kHeading: s.kind = Sink::kFillDouble; break;
-        case Sink::kDoubleOrNan: s.kind = Sink::kFillNan; break;
-        case Sink::kListDouble:
-        case Sink::kListInt64:
-        case Sink::kListInt: s.kind = Sink::kFillList; break;
-        default: break;
-      }
+      sinks[c].kind = Sink::kSkip;
     }
   }
 
@@ -1073,23 +1078,6 @@ Recording ParseRecording(const RecordingTexts& texts, const ReadOptions& options
         case Sink::kListInt:
           ParseListCell(csv, c, cell, s.list_ints);
           break;
-        case Sink::kFillInt:
-          s.ints->push_back(0);
-          break;
-        case Sink::kFillId:
-          s.ints->push_back(-1);
-          break;
-        case Sink::kFillDouble:
-          s.doubles->push_back(0.0);
-          break;
-        case Sink::kFillNan:
-          s.doubles->push_back(std::numeric_limits<double>::quiet_NaN());
-          break;
-        case Sink::kFillList:
-          if (s.list_doubles != nullptr) s.list_doubles->offsets.push_back(s.list_doubles->offsets.back());
-          if (s.list_int64s != nullptr) s.list_int64s->offsets.push_back(s.list_int64s->offsets.back());
-          if (s.list_ints != nullptr) s.list_ints->offsets.push_back(s.list_ints->offsets.back());
-          break;
       }
     }
 
@@ -1154,9 +1142,13 @@ Recording ParseRecording(const RecordingTexts& texts, const ReadOptions& options
 
   // Absent optional columns read as -1.
   const std::size_t n = rows.size();
-  if (!has_road) rows.odr_road_id.assign(n, -1);
-  if (!has_section) rows.odr_section_no.assign(n, -1);
-  if (!has_lane) rows.odr_lane_id.assign(n, -1);
+  const auto selected = [&](std::string_view name) {
+    return options.columns.empty() ||
+           std::find(options.columns.begin(), options.columns.end(), name) != options.columns.end();
+  };
+  if (!has_road && selected("odrRoadId")) rows.odr_road_id.assign(n, -1);
+  if (!has_section && selected("odrSectionNo")) rows.odr_section_no.assign(n, -1);
+  if (!has_lane && selected("odrLaneId")) rows.odr_lane_id.assign(n, -1);
   return Recording(std::move(meta), std::move(tracks_meta.tracks), std::move(rows),
                    has_road || has_section || has_lane);
 }
@@ -1168,6 +1160,10 @@ Recording ReadRecording(const fs::path& data_folder, int recording_id) {
 // ---- Writing -----------------------------------------------------------------------------------
 
 void WriteRecording(const Recording& recording, const fs::path& folder, int recording_id) {
+  if (!recording.rows().Complete()) {
+    throw std::invalid_argument("WriteRecording: the recording was read with a column selection "
+                                "(ReadOptions); only a complete recording can be written");
+  }
   std::error_code ec;
   fs::create_directories(folder, ec);
   if (ec) {

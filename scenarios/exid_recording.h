@@ -185,6 +185,9 @@ struct TrackColumns {
   std::vector<int> odr_road_id, odr_section_no, odr_lane_id;
 
   std::size_t size() const { return frame.size(); }
+  /// Whether every column has one entry per row. A column may be empty (absent) when it was not
+  /// read (ReadOptions::columns); Row() gives TrackRow's defaults for it.
+  bool Complete() const;
   void Reserve(std::size_t rows);
   void AppendRow(const TrackRow& row);
   TrackRow Row(std::size_t row) const;
@@ -306,10 +309,11 @@ std::vector<TrackMeta> ReadTracksMeta(const std::filesystem::path& file,
 /// What ReadRecording parses of tracks.csv. Parsing only the columns a tool needs (the merge
 /// miner reads 12 of 36) makes a read several times faster.
 struct ReadOptions {
-  /// tracks.csv columns to parse, by their dataset names; empty: all. trackId and frame are
-  /// always parsed. The file must still have every required column (the format is checked), but
-  /// the cells of the others are not parsed or validated: they read as 0 (ids as -1, lead*
-  /// values as NaN, lists as empty).
+  /// tracks.csv columns to parse, by their dataset names; empty: all. recordingId, trackId and
+  /// frame are always parsed. The file must still have every required column (the format is
+  /// checked), but the cells of the others are neither parsed nor validated and their
+  /// TrackColumns members stay empty (TrackColumns::Row gives TrackRow's defaults for them; such
+  /// a recording cannot be written).
   std::vector<std::string> columns;
 };
 

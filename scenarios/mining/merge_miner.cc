@@ -374,9 +374,9 @@ RecordingMergeResult MineRecording(const Recording& recording, const MinerMap& m
 }
 
 std::vector<std::string> MinerColumns() {
-  return {"recordingId", "trackId",  "frame",          "xCenter",           "yCenter",
-          "xVelocity",   "yVelocity", "laneletId",     "latLaneCenterOffset", "laneChange",
-          "width",       "length"};
+  // Sizes come from tracksMeta; the other columns are not needed.
+  return {"recordingId", "trackId",   "frame",     "xCenter",             "yCenter",
+          "xVelocity",   "yVelocity", "laneletId", "latLaneCenterOffset", "laneChange"};
 }
 
 std::vector<int> DatasetRecordingIds(const fs::path& dataset_root) {
