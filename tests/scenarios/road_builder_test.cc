@@ -417,3 +417,116 @@ TEST(RoadBuilderTest, OriginShiftsTheLocalFrame) {
 
 }  // namespace
 }  // namespace merge
+
+namespace merge {
+namespace {
+
+// Mean of w(p) over a lane [m].
+double MeanLaneWidth(const Lane& lane) {
+  double sum = 0.0;
+  const int steps = 200;
+  for (int k = 0; k <= steps; ++k) sum += lane.Width(lane.length() * k / steps);
+  return sum / (steps + 1);
+}
+
+// What real ExiD lanelet2 maps hold (they cannot be shipped, so this fixture uses every fact
+// known of them): lanelet tags type, subtype, region, location, speed_limit ("100 km/h" or
+// "none"), one_way, onramp, offramp, interchange (yes/no); node, way and relation ids that
+// overlap; an exit ramp and an interchange connector beside the entry; a lane that is a taper over
+// its whole length (its own lane: its bounds start at nodes of their own, as in the real maps);
+// tags the reader does not know.
+TEST(RealExidMapTest, LoadsWithEveryKnownTag) {
+  testing::OsmFixture osm;
+  auto tags = [](const std::string& speed, const std::string& onramp, const std::string& offramp,
+                 const std::string& interchange) {
+    return std::map<std::string, std::string>{
+        {"subtype", "highway"}, {"region", "de"},          {"location", "nonurban"},
+        {"one_way", "yes"},     {"speed_limit", speed},    {"onramp", onramp},
+        {"offramp", offramp},   {"interchange", interchange}, {"participant:vehicle", "yes"}};
+  };
+  // Main road: two lanes over x 0..400 (no limit) and 400..700 (100 km/h).
+  const std::int64_t top1 = osm.Line(0, 400, 2 * kLaneWidth, "road_border");
+  const std::int64_t mid1 = osm.Line(0, 400, kLaneWidth, "line_thin", "dashed");
+  const std::int64_t bottom1 = osm.Line(0, 400, 0, "line_thin", "dashed");
+  const std::int64_t top2 = osm.Line(400, 700, 2 * kLaneWidth, "road_border");
+  const std::int64_t mid2 = osm.Line(400, 700, kLaneWidth, "line_thin", "dashed");
+  const std::int64_t bottom2 = osm.Line(400, 700, 0, "road_border");
+  osm.Lanelet(top1, mid1, tags("none", "no", "no", "no"));
+  const std::int64_t right1 = osm.Lanelet(mid1, bottom1, tags("none", "no", "no", "no"));
+  osm.Lanelet(top2, mid2, tags("100 km/h", "no", "no", "no"));
+  osm.Lanelet(mid2, bottom2, tags("100 km/h", "no", "no", "no"));
+  // The entry's acceleration lane beside the right lane over x 100..300, then a taper lane of
+  // its own over 300..360 (3.0 m narrowing to 0: mean width 1.5 m).
+  const std::int64_t accel =
+      osm.Lanelet(osm.Way(OsmFixture::Straight(100, 300, 0), "line_thin", "dashed"),
+                  osm.Line(100, 300, -kLaneWidth, "road_border"), tags("none", "yes", "no", "no"));
+  const std::int64_t taper_left = osm.WayOfNodes(
+      {osm.NodeAt({300.0, 0.0005}), osm.NodeAt({330.0, 0.0005}), osm.NodeAt({360.0, 0.0})},
+      "line_thin", "dashed");
+  const std::int64_t taper = osm.Lanelet(
+      taper_left,
+      osm.WayOfNodes({osm.NodeAt({300.0, -3.0}), osm.NodeAt({330.0, -1.5}), osm.NodeAt({360.0, 0.0})},
+                     "road_border"),
+      tags("none", "yes", "no", "no"));
+  // An exit ramp beside the main road downstream and an interchange connector beside the entry.
+  const std::int64_t exit = osm.Lanelet(osm.Line(450, 650, -2.0, "road_border"),
+                                        osm.Line(450, 650, -5.75, "road_border"),
+                                        tags("80", "no", "yes", "no"));
+  const std::int64_t connector = osm.Lanelet(osm.Line(50, 250, -20.0, "road_border"),
+                                             osm.Line(50, 250, -23.75, "road_border"),
+                                             tags("60 km/h", "no", "no", "yes"));
+  const std::string path = osm.Write("real_exid_like.osm");
+  const LoadedRoad loaded = LoadRoad(path, osm.origin().x, osm.origin().y);
+  const Road& road = loaded.road;
+
+  // Ids overlap across element types, as in the real maps.
+  EXPECT_TRUE(loaded.map.nodes.count(right1) && loaded.map.ways.count(right1));
+  // Unknown tags are kept; known ones parsed.
+  const MapLanelet& accel_lanelet = loaded.map.lanelet(accel);
+  EXPECT_EQ(TagOr(accel_lanelet.tags, "participant:vehicle"), "yes");
+  EXPECT_TRUE(accel_lanelet.onramp);
+  EXPECT_FALSE(accel_lanelet.offramp);
+  EXPECT_EQ(accel_lanelet.speed_limit_mps, std::numeric_limits<double>::infinity());
+  EXPECT_TRUE(loaded.map.lanelet(exit).offramp);
+  EXPECT_TRUE(loaded.map.lanelet(connector).interchange);
+
+  const int right_lane = *road.LaneOfLanelet(right1);
+  // "none" on one lanelet and 100 km/h on the next: the lane's limit is 100 km/h, never 0.
+  EXPECT_NEAR(road.attributes(right_lane).speed_limit_mps, 100.0 / 3.6, 1e-9);
+  const int accel_lane = *road.LaneOfLanelet(accel);
+  EXPECT_TRUE(road.attributes(accel_lane).is_onramp);
+  EXPECT_TRUE(road.attributes(accel_lane).speed_limit_tagged);
+  EXPECT_EQ(road.attributes(accel_lane).speed_limit_mps, std::numeric_limits<double>::infinity());
+  EXPECT_TRUE(road.attributes(*road.LaneOfLanelet(exit)).is_offramp);
+  EXPECT_TRUE(road.attributes(*road.LaneOfLanelet(connector)).is_interchange);
+  EXPECT_NEAR(road.attributes(*road.LaneOfLanelet(connector)).speed_limit_mps, 60.0 / 3.6, 1e-9);
+
+  // The taper is a lane of its own, over its whole length, with a mean width of about 1.5 m.
+  const int taper_lane = *road.LaneOfLanelet(taper);
+  EXPECT_NE(taper_lane, accel_lane);
+  EXPECT_EQ(road.lane(taper_lane).lanelets().size(), 1u);
+  EXPECT_NEAR(MeanLaneWidth(road.lane(taper_lane)), 1.5, 0.1);
+  EXPECT_NEAR(road.lane(taper_lane).length(), 60.0, 0.5);
+  // Lane lengths match the lanelets': the right main lane is 700 m over both lanelets.
+  EXPECT_NEAR(road.lane(right_lane).length(), 700.0, 0.5);
+  EXPECT_NEAR(road.lane(accel_lane).length(), 200.0, 0.5);
+
+  // A malformed value of a known tag is an error naming its line; an unknown value of an unknown
+  // tag is not.
+  auto bad = tags("100 km/h", "no", "perhaps", "no");
+  testing::OsmFixture bad_osm;
+  bad_osm.Lanelet(bad_osm.Line(0, 50, kLaneWidth, "road_border"),
+                  bad_osm.Line(0, 50, 0, "road_border"), bad);
+  const std::string bad_path = bad_osm.Write("bad_offramp.osm");
+  try {
+    LoadRoad(bad_path, bad_osm.origin().x, bad_osm.origin().y);
+    ADD_FAILURE() << "expected MapError";
+  } catch (const MapError& error) {
+    EXPECT_THAT(std::string(error.what()),
+                AllOf(HasSubstr(bad_path + ":"), HasSubstr("lanelet relation 1: tag 'offramp'"),
+                      HasSubstr("'perhaps' is not yes or no")));
+  }
+}
+
+}  // namespace
+}  // namespace merge
