@@ -234,7 +234,29 @@ class SeededSst : public oc::SST {
   SeededSst(const oc::SpaceInformationPtr& si, std::uint_fast32_t seed) : oc::SST(si) {
     rng_.setLocalSeed(seed);
   }
+  ~SeededSst() override { FreeWitnessStates(); }
+  void clear() override {
+    FreeWitnessStates();
+    oc::SST::clear();
+  }
   double best_cost() const { return prevSolutionCost_.value(); }
+
+ private:
+  // OMPL 1.5 (Debian's libompl.so.16): SST::findClosestWitness creates each witness with
+  // `new Witness(siC_)`, whose Motion constructor allocates a state and a control, and
+  // SST::freeMemory (from clear() and ~SST) deletes the witness without freeing either. Free them
+  // here, before SST's own clean-up runs; the pointers are reset so nothing is freed twice.
+  void FreeWitnessStates() {
+    if (!witnesses_) return;
+    std::vector<Motion*> witnesses;
+    witnesses_->list(witnesses);
+    for (Motion* witness : witnesses) {
+      if (witness->state_ != nullptr) si_->freeState(witness->state_);
+      if (witness->control_ != nullptr) siC_->freeControl(witness->control_);
+      witness->state_ = nullptr;
+      witness->control_ = nullptr;
+    }
+  }
 };
 
 // The heading offset of the period after one held at `dtheta`, changed by `change` (clamped).

@@ -37,6 +37,7 @@
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
+#include <ostream>
 #include <span>
 #include <stdexcept>
 #include <string>
@@ -267,6 +268,9 @@ struct FuzzTarget {
   std::string_view name;
   Outcome (*parse)(std::string_view data);
 };
+
+/// GoogleTest prints a parameterised case's FuzzTarget by its name.
+inline void PrintTo(const FuzzTarget& target, std::ostream* out) { *out << target.name; }
 
 inline std::span<const FuzzTarget> FuzzTargets() {
   static constexpr std::array<FuzzTarget, 6> kTargets = {{

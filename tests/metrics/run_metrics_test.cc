@@ -205,7 +205,11 @@ TEST_P(ConstantJerkTest, JerkAndAccelerationAreExact) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Windows, ConstantJerkTest,
-                         ::testing::Values(0.7 /* default accel span */, 0.0 /* central */));
+                         ::testing::Values(0.7 /* default accel span */, 0.0 /* central */),
+                         [](const ::testing::TestParamInfo<double>& info) {
+                           return info.param > 0.0 ? std::string("accel_span_0_7s")
+                                                   : std::string("central_difference");
+                         });
 
 TEST(ComfortTest, CircleGivesLateralAccelerationAndYawRate) {
   const double v = 20.0;

@@ -371,6 +371,15 @@ TEST_P(AlongsideTest, WaitsWhileAVehicleIsAlongsideThenMergesWithoutCollision) {
   EXPECT_GT(std::abs(loop.AgentX(0) - loop.ego_x()), 0.5 * (4.5 + kEgoLength) + 2.0);
 }
 
+}  // namespace
+
+// GoogleTest prints the parameter by name (ADL finds it in MpcPrediction's namespace).
+void PrintTo(MpcPrediction prediction, std::ostream* out) {
+  *out << (prediction == MpcPrediction::kIdm ? "idm" : "constant_velocity");
+}
+
+namespace {
+
 INSTANTIATE_TEST_SUITE_P(Predictions, AlongsideTest,
                          ::testing::Values(MpcPrediction::kConstantVelocity, MpcPrediction::kIdm),
                          [](const auto& info) {
