@@ -15,7 +15,10 @@
 //   write_traces: true
 //   traffic: {mode: replay}     # or reactive / hybrid: TrafficSettings (scenarios/traffic_model.h)
 //   reference: human            # compare.md's reference (default: the first planner)
-//   scenarios: [scenarios/scenario1.yaml, ...]     # relative to this file
+//   scenarios:                  # in this order; scenario names unique across all entries
+//     - scenarios/scenario1.yaml                      # a file, relative to this file
+//     - exid/scenarios/r0*_t*.yaml                    # a glob (has * ? or [): matching files
+//     - {index: exid/index.csv, where: "location == 2 and density_veh_per_km > 20", limit: 50}
 //   planners:
 //     - {name: human, type: human}
 //     - {name: idm_mobil, type: idm_mobil, control_period_s: 0.1, params: {politeness: 0.3}}
@@ -26,6 +29,22 @@
 //       - {planner: idm_mobil, param: politeness, values: [0.1, 0.5]}   # a params path
 //       - {setting: observation_noise.position_variance, values: [0.1]} # every planner but human
 //       - {planner: idm_mobil, setting: control_period_s, values: [0.5]} # one planner's setting
+//
+// Scenario entries. A string without * ? [ is one scenario file. A string with them is a glob
+// (glob(3) within each path component: * and ? do not cross '/' nor match a leading '.', [a-c]
+// is a character class, a backslash escapes), relative to this file's folder: every regular file
+// it matches, sorted by path; one matching nothing is an error. A mapping selects rows of a
+// scenario index (index.csv, as the merge miner writes it; format and filter grammar in
+// scenarios/mining/scenario_index.h): `index` (required) the CSV, relative to this file; `where`
+// (optional) a filter over its columns, e.g. `(tier == "hard" or front_gap_m < 10) and not
+// truck_bounds_gap == true`; `limit` (optional) keeps the first N matching rows. Each selected
+// row contributes its `file` (relative to the index's folder), in index order, and the row's
+// `scenario` must be the name inside that file. An unknown key, a missing index, a bad filter,
+// an unknown column, or a filter matching no row is an error at `scenarios[i]...` (a malformed
+// index.csv is an error at its own FILE:LINE). The effective list of files is `scenario_files`
+// (written to manifest.yaml as `scenarios`, with the entries as given under `scenario_selection`
+// when an entry is a glob or an index; the config hash covers the scenarios' names and contents,
+// not how they were selected).
 //
 // Sweep semantics. For each planner entry the parameters that apply to it are its own `param`
 // entries and every `setting` entry without a planner or naming it (the human reference replays a
@@ -98,6 +117,17 @@ struct PlannerVariant {
   bool is_human() const { return entry.type == kHumanPlannerType; }
 };
 
+/// One entry of the config's `scenarios` list as written, and the scenarios it selected.
+struct ScenarioSource {
+  enum class Kind { kPath, kGlob, kIndex };
+  Kind kind = Kind::kPath;
+  std::string text;           ///< the path, the glob, or the index file, as written
+  std::string where;          ///< kIndex: the filter ("" for none)
+  std::optional<int> limit;   ///< kIndex: at most this many matching rows
+  std::size_t first = 0;      ///< its scenarios are scenario_files[first, first + count)
+  std::size_t count = 0;
+};
+
 struct ExperimentConfig {
   std::filesystem::path file;             ///< where it was loaded from
   std::string name;
@@ -108,6 +138,7 @@ struct ExperimentConfig {
   bool write_traces = true;
   std::string reference;                  ///< compare.md reference variant ("" if not given)
   std::vector<std::filesystem::path> scenario_files;  ///< resolved against the config's folder
+  std::vector<ScenarioSource> scenario_sources;       ///< the `scenarios` entries as given
   std::vector<ScenarioSpec> scenarios;    ///< loaded and validated
   std::vector<PlannerEntry> planners;
   SweepSpec sweep;
@@ -123,10 +154,11 @@ struct ExperimentConfig {
   std::string ReferenceVariant() const;
 };
 
-/// Loads and validates `file`: strict keys, scenario files exist and load, planner names unique,
-/// planner types known; expands the sweep into variants and constructs every variant's planner
-/// once so a bad param or swept value fails here. Throws yaml::YamlError (or std::runtime_error
-/// for a scenario file) with file, line and key.
+/// Loads and validates `file`: strict keys, scenario entries expand (globs, index filters) to
+/// files that exist and load, scenario and planner names unique, planner types known; expands
+/// the sweep into variants and constructs every variant's planner once so a bad param or swept
+/// value fails here. Throws yaml::YamlError (or std::runtime_error for a scenario file) with
+/// file, line and key; a malformed scenario index is a yaml::YamlError at its own file and line.
 ExperimentConfig LoadExperimentConfig(const std::filesystem::path& file);
 
 /// As LoadExperimentConfig, from YAML text in memory: `source_file` stands in for the file in

@@ -60,10 +60,12 @@ int main(int argc, char** argv) {
     return 2;
   }
   // Validate every config before running any, so a typo in the third file does not surface
-  // after the first two have run for an hour.
+  // after the first two have run for an hour: the configs, their scenarios, and every scenario's
+  // map and target lanelet (maps are otherwise read only when a scenario's first run starts).
   std::vector<merge::ExperimentConfig> loaded;
   try {
     for (const std::string& file : configs) loaded.push_back(merge::LoadExperimentConfig(file));
+    for (const merge::ExperimentConfig& config : loaded) merge::CheckScenarioMaps(config.scenarios);
   } catch (const std::exception& error) {
     std::cerr << "run_experiment: " << error.what() << '\n';
     return 2;

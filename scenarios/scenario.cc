@@ -1,5 +1,9 @@
 #include "scenarios/scenario.h"
 
+#include <map>
+
+#include "scenarios/road_builder.h"
+
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -89,6 +93,7 @@ ScenarioSpec LoadScenarioDocument(YAML::Node document, const fs::path& yaml_file
   }
   spec.end_frame = static_cast<int>(end_frame);
   spec.dataset_dir = root;
+  spec.locations = where;
   return spec;
 }
 
@@ -100,6 +105,40 @@ ScenarioSpec LoadScenario(const fs::path& yaml_file) {
 
 ScenarioSpec ParseScenario(const std::string& yaml_text, const fs::path& source_file) {
   return LoadScenarioDocument(yaml::ParseYamlString(yaml_text, source_file.string()), source_file);
+}
+
+int TargetLane(const ScenarioSpec& spec, const Road& road) {
+  const std::optional<int> lane = road.LaneOfLanelet(spec.target_lanelet_id);
+  if (!lane) {
+    const yaml::YamlLocations where = spec.locations.file().empty()
+                                          ? yaml::YamlLocations(spec.source_file.string())
+                                          : spec.locations;
+    where.Fail("target_lanelet_id",
+               fmt::format("a lanelet of {} ({} lanes)", spec.dataset.map.string(),
+                           road.num_lanes()),
+               std::to_string(spec.target_lanelet_id));
+  }
+  return *lane;
+}
+
+void CheckScenarioMaps(const std::vector<ScenarioSpec>& scenarios) {
+  std::map<std::string, Road> roads;
+  for (const ScenarioSpec& spec : scenarios) {
+    const RecordingMeta& meta = spec.dataset.meta;
+    const std::string key =
+        fmt::format("{}@{},{}", spec.dataset.map.string(), meta.x_utm_origin, meta.y_utm_origin);
+    auto it = roads.find(key);
+    if (it == roads.end()) {
+      try {
+        it = roads.emplace(key, LoadRoad(spec.dataset.map.string(), meta.x_utm_origin,
+                                         meta.y_utm_origin).road).first;
+      } catch (const MapError& error) {
+        throw MapError(fmt::format("{}: scenario '{}': {}", spec.source_file.string(), spec.name,
+                                   error.what()));
+      }
+    }
+    TargetLane(spec, it->second);
+  }
 }
 
 }  // namespace merge

@@ -19,7 +19,9 @@
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <vector>
 
+#include "models/road.h"
 #include "scenarios/exid_recording.h"
 #include "scenarios/yaml_fields.h"
 
@@ -48,6 +50,7 @@ struct ScenarioSpec {
   DatasetRecording dataset;              ///< CSV files, lanelet2 map path, recording meta
   TrackMeta ego;                         ///< tracksMeta entry of ego_track_id
   int end_frame = 0;                     ///< start_frame + round(duration_s * frameRate)
+  yaml::YamlLocations locations;         ///< lines of the file's keys, for later errors
 
   /// Frame period of the recording [s].
   double frame_period() const { return 1.0 / dataset.meta.frame_rate; }
@@ -77,5 +80,14 @@ ScenarioSpec LoadScenario(const std::filesystem::path& yaml_file);
 /// As LoadScenario, from YAML text in memory: `source_file` stands in for the file in messages
 /// and a relative dataset_dir is taken relative to its folder (the file itself need not exist).
 ScenarioSpec ParseScenario(const std::string& yaml_text, const std::filesystem::path& source_file);
+
+/// The target lane of a scenario on its map's road: the lane of target_lanelet_id. Throws
+/// yaml::YamlError "FILE:LINE: key 'target_lanelet_id': expected a lanelet of MAP, got ID".
+int TargetLane(const ScenarioSpec& spec, const Road& road);
+
+/// Loads the lanelet2 map of every scenario (each map and origin once) and checks its
+/// target_lanelet_id, so that a bad map or lanelet is found before any run starts. Throws the
+/// map's MapError (prefixed with the scenario file) or TargetLane's YamlError.
+void CheckScenarioMaps(const std::vector<ScenarioSpec>& scenarios);
 
 }  // namespace merge

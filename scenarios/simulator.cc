@@ -105,12 +105,7 @@ std::shared_ptr<LoadedScenario> LoadedScenarioBuilder::Build(const ScenarioSpec&
   scenario->road_ =
       LoadRoad(spec.dataset.map.string(), meta.x_utm_origin, meta.y_utm_origin).road;
   const std::string where = spec.source_file.string();
-  const std::optional<int> target = scenario->road_.LaneOfLanelet(spec.target_lanelet_id);
-  if (!target) {
-    throw std::runtime_error(fmt::format("{}: target_lanelet_id {} is not a lanelet of {}", where,
-                                         spec.target_lanelet_id, spec.dataset.map.string()));
-  }
-  scenario->target_lane_ = *target;
+  scenario->target_lane_ = TargetLane(spec, scenario->road_);
   const std::optional<TrackRow> ego_row =
       scenario->recording_.StateAt(spec.ego_track_id, spec.start_frame);
   if (!ego_row) {

@@ -7,7 +7,9 @@
 #   tests/scenarios/bad_input_test.cc    maps, recordings, scenarios
 #   tests/experiments/bad_config_test.cc experiments, and run_experiment end to end on a few
 # Paths are relative to this folder; `missing: true` marks a file that must not exist; `names`
-# is the file the message must name when it is not the case's file (a scenario's bad dataset).
+# is the file the message must name when it is not the case's file (a scenario's bad dataset, a
+# bad scenario index). indexes/ holds the scenario indexes (index.csv format) the experiment
+# cases select from.
 
 # LoadRoad (lanelet2 reader + road builder) with the small dataset's UTM origin; MapError.
 maps:
@@ -103,13 +105,14 @@ scenarios:
     - {file: scenarios/empty.yaml, type: YamlError, error: ["empty.yaml:", "key '<document>': expected a mapping, got null"]}
     - {file: scenarios/bad_traffic_mode.yaml, type: YamlError, error: ["bad_traffic_mode.yaml:10:", "key 'traffic.mode': expected one of replay, reactive, hybrid, got 'chaotic'"]}
     - {file: scenarios/no_such_scenario.yaml, missing: true, type: YamlError, error: ["cannot open the file (missing or unreadable)"]}
-    - {file: scenarios/target_lanelet_missing.yaml, stage: load, type: runtime_error, error: ["target_lanelet_missing.yaml: target_lanelet_id 99 is not a lanelet of", "location1.osm"]}
+    - {file: scenarios/target_lanelet_missing.yaml, stage: load, type: YamlError, error: ["target_lanelet_missing.yaml:9:", "key 'target_lanelet_id': expected a lanelet of", "location1.osm (2 lanes), got 99"]}
     - {file: scenarios/bad_map_dataset.yaml, names: datasets/bad_map/maps/lanelet2/1_bad/location1.osm, stage: load, type: MapError, error: ["datasets/bad_map/maps/lanelet2/1_bad/location1.osm: empty map: no lanelets"]}
     - {file: scenarios/bad_tracks_dataset.yaml, names: datasets/bad_tracks/data/01_tracks.csv, stage: load, type: RecordingFormatError, error: ["datasets/bad_tracks/data/01_tracks.csv:4:", "column 'xCenter': expected a finite number, got 'nan'"]}
 
 # LoadExperimentConfig (loads and checks the scenarios and constructs every planner); stage run
 # means the config loads and RunExperiment fails (when it loads the scenario's recording and map,
-# before it writes anything). bad_config_test also runs run_experiment on every case with an
+# before it writes anything); stage maps is a run failure that run_experiment finds before any
+# run starts and before --resume reads the folder (CheckScenarioMaps: every map, every target). bad_config_test also runs run_experiment on every case with an
 # output folder holding an earlier run's results: exit status non-zero, this one error on
 # stderr, the folder unchanged.
 experiments:
@@ -128,6 +131,13 @@ experiments:
     - {file: experiments/inf_planner_budget.yaml, type: YamlError, error: ["inf_planner_budget.yaml:9:", "key 'planners[1].budget_ms': expected a finite number, got '.inf'"]}
     - {file: experiments/dtheta_out_of_range.yaml, type: YamlError, error: ["dtheta_out_of_range.yaml:10:", "key 'vehicle_limits.dtheta_max_deg': expected a number in [0, 45], got '90'"]}
     - {file: experiments/missing_scenario_file.yaml, type: YamlError, error: ["missing_scenario_file.yaml:6:", "key 'scenarios[0]': expected an existing scenario file, got", "no_such_scenario.yaml' (not found)"]}
+    - {file: experiments/scenario_glob_no_match.yaml, type: YamlError, error: ["scenario_glob_no_match.yaml:6:", "key 'scenarios[0]': expected a glob that matches at least one scenario file, got", "no_such_*.yaml', which matches none"]}
+    - {file: experiments/scenario_index_missing.yaml, type: YamlError, error: ["scenario_index_missing.yaml:6:", "key 'scenarios[0].index': expected an existing scenario index (a CSV file such as index.csv), got", "no_such_index.csv' (not found)"]}
+    - {file: experiments/scenario_index_typo_key.yaml, type: YamlError, error: ["scenario_index_typo_key.yaml:6:", "key 'scenarios[0].were': expected one of the keys index, where, limit, got an unknown key"]}
+    - {file: experiments/scenario_index_bad_filter.yaml, type: YamlError, error: ["scenario_index_bad_filter.yaml:6:", "key 'scenarios[0].where': expected a filter over the columns of small_index.csv, got 'location = 1' (column 10: expected '==' to compare, got a single '=')"]}
+    - {file: experiments/scenario_index_unknown_column.yaml, type: YamlError, error: ["scenario_index_unknown_column.yaml:6:", "key 'scenarios[0].where'", "got 'densty > 10' (column 1: unknown column 'densty' (the columns of small_index.csv: scenario, file, location, density_veh_per_km))"]}
+    - {file: experiments/scenario_index_no_match.yaml, type: YamlError, error: ["scenario_index_no_match.yaml:6:", "key 'scenarios[0].where': expected a filter that matches at least one of the 1 scenario of small_index.csv, got 'location == 3', which matches none"]}
+    - {file: experiments/scenario_index_short_row.yaml, names: indexes/short_row.csv, type: YamlError, error: ["short_row.csv:3: expected 4 fields (one per column of the header), got 3"]}
     - {file: experiments/bad_scenario.yaml, names: scenarios/ego_track_missing.yaml, type: YamlError, error: ["ego_track_missing.yaml:6:", "key 'ego_track_id': expected a track of recording 1", "got 5"]}
     - {file: experiments/bad_scenario_typo.yaml, names: scenarios/typo_optional_key.yaml, type: YamlError, error: ["typo_optional_key.yaml:3:", "key 'descripton'", "got an unknown key"]}
     - {file: experiments/unknown_planner_type.yaml, type: YamlError, error: ["unknown_planner_type.yaml:9:", "key 'planners[1].type': expected a planner type (", "idm_mobil", "got 'idm_mobli'"]}
@@ -139,6 +149,6 @@ experiments:
     - {file: experiments/missing_planners.yaml, type: YamlError, error: ["missing_planners.yaml:2:", "key 'planners': expected a value (the key is required), got no such key"]}
     - {file: experiments/sweep_unknown_setting.yaml, type: YamlError, error: ["sweep_unknown_setting.yaml:12:", "key 'sweep.parameters[0].setting': expected a sweepable setting (control_period_s", "got 'sensing_range'"]}
     - {file: experiments/no_such_config.yaml, missing: true, type: YamlError, error: ["cannot open the file (missing or unreadable)"]}
-    - {file: experiments/bad_map_scenario.yaml, names: datasets/bad_map/maps/lanelet2/1_bad/location1.osm, stage: run, type: MapError, error: ["datasets/bad_map/maps/lanelet2/1_bad/location1.osm: empty map: no lanelets"]}
+    - {file: experiments/bad_map_scenario.yaml, names: datasets/bad_map/maps/lanelet2/1_bad/location1.osm, stage: maps, type: MapError, error: ["datasets/bad_map/maps/lanelet2/1_bad/location1.osm: empty map: no lanelets"]}
     - {file: experiments/bad_tracks_scenario.yaml, names: datasets/bad_tracks/data/01_tracks.csv, stage: run, type: RecordingFormatError, error: ["datasets/bad_tracks/data/01_tracks.csv:4:", "column 'xCenter': expected a finite number, got 'nan'"]}
-    - {file: experiments/bad_target_lanelet.yaml, names: scenarios/target_lanelet_missing.yaml, stage: run, type: runtime_error, error: ["target_lanelet_missing.yaml: target_lanelet_id 99 is not a lanelet of", "location1.osm"]}
+    - {file: experiments/bad_target_lanelet.yaml, names: scenarios/target_lanelet_missing.yaml, stage: maps, type: YamlError, error: ["target_lanelet_missing.yaml:9:", "key 'target_lanelet_id': expected a lanelet of", "location1.osm (2 lanes), got 99"]}

@@ -34,7 +34,9 @@ struct Case {
   std::string file;
   std::vector<std::string> error;
   std::string names;
-  std::string stage;  // "" (LoadExperimentConfig fails) or "run" (RunExperiment fails)
+  // "" (LoadExperimentConfig fails), "run" (RunExperiment fails) or "maps" (RunExperiment fails,
+  // and run_experiment finds it up front with CheckScenarioMaps, before --resume's check).
+  std::string stage;
   std::string type;
   bool missing = false;
 };
@@ -89,11 +91,12 @@ TEST(BadConfigTest, EveryBadConfigIsOneClearErrorBeforeAnythingIsWritten) {
   const fs::path dir = TempDir("bad_config");
   for (const Case& c : cases) {
     EXPECT_EQ(fs::exists(kCorpus / c.file), !c.missing) << c.file;
-    ASSERT_TRUE(c.stage.empty() || c.stage == "run") << c.file << ": stage " << c.stage;
+    ASSERT_TRUE(c.stage.empty() || c.stage == "run" || c.stage == "maps")
+        << c.file << ": stage " << c.stage;
     const fs::path out = dir / fs::path(c.file).stem();
     try {
       const ExperimentConfig config = LoadExperimentConfig(kCorpus / c.file);
-      if (c.stage != "run") {
+      if (c.stage.empty()) {
         ADD_FAILURE() << c.file << ": accepted";
         continue;
       }
@@ -104,7 +107,7 @@ TEST(BadConfigTest, EveryBadConfigIsOneClearErrorBeforeAnythingIsWritten) {
       ADD_FAILURE() << c.file << ": ran";
     } catch (const std::exception& error) {
       EXPECT_TRUE(HasType(c, error)) << c.file << ": not a " << c.type << ": " << error.what();
-      if (c.stage == "run") {
+      if (!c.stage.empty()) {
         EXPECT_FALSE(fs::exists(out)) << c.file << ": the runner wrote " << out << " first";
       }
       CheckMessage(c, error.what());

@@ -1,0 +1,9 @@
+# bad-input corpus (tests/bad_inputs/expected.yaml): a filter that matches no row of the index
+name: bad_inputs
+seed: 3
+runs: 1
+write_traces: true
+scenarios: [{index: ../indexes/small_index.csv, where: location == 3}]
+planners:
+  - {name: human, type: human}
+  - {name: idm_mobil, type: idm_mobil, control_period_s: 0.04}
