@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <yaml-cpp/yaml.h>
 
@@ -267,6 +268,28 @@ TEST(BadConfigTest, DatasetBrokenAfterAGoodRunKeepsTheResults) {
   // Repaired, --resume finds every run done and rewrites the same rows.
   const Invocation again = RunExperimentBinary(arguments + " --resume", logs);
   EXPECT_EQ(again.status, 0) << again.out << again.err;
+}
+
+}  // namespace
+}  // namespace merge
+
+namespace merge {
+namespace {
+
+// Several configs in one invocation: a bad map in the second is found before the first runs.
+TEST(BadConfigTest, ABadMapInALaterConfigStopsBeforeTheFirstRun) {
+  const fs::path dir = TempDir("bad_config_later_map");
+  const fs::path logs = dir / "logs";
+  fs::create_directories(logs);
+  const fs::path good = kCorpus / Section()["valid"][0].as<std::string>();
+  const fs::path bad = kCorpus / "experiments" / "bad_map_scenario.yaml";
+  const Invocation run = RunExperimentBinary(
+      fmt::format("'{}' '{}' --quiet --jobs 1 --out '{}'", good.string(), bad.string(),
+                  (dir / "results").string()),
+      logs);
+  EXPECT_NE(run.status, 0);
+  EXPECT_NE(run.err.find("empty map: no lanelets"), std::string::npos) << run.err;
+  EXPECT_FALSE(fs::exists(dir / "results")) << "the first config ran before the check";
 }
 
 }  // namespace
