@@ -12,9 +12,11 @@
 //   python_csv_s   wall time of `python3 -c 'for row in csv.reader(f): pass'` on the same file
 //                  (measured once, the best of two)
 //   vs_python      mining time / python_csv_s (the requirement: at most 0.5)
-//   peak_rss_x     peak resident memory of this process / the file's size (at most 3)
+//   peak_rss_x     peak resident memory of mining it once in a fresh process / the file's size
+//                  (at most 3)
 //   merges         merges found (the copies of track 18: one per copy)
 #include <benchmark/benchmark.h>
+#include <fmt/format.h>
 #include <sys/resource.h>
 #include <unistd.h>
 
@@ -99,9 +101,10 @@ const LargeDataset& Dataset() {
 // Wall time of Python's csv module reading the file (best of two); NaN without python3.
 double PythonCsvSeconds(const fs::path& file) {
   double best = std::numeric_limits<double>::quiet_NaN();
-  const std::string command =
+  const std::string command = fmt::format(
       "python3 -c 'import csv,sys\nwith open(sys.argv[1], newline=\"\") as f:\n"
-      "    for row in csv.reader(f): pass' '" + file.string() + "'";
+      "    for row in csv.reader(f): pass' '{}'",
+      file.string());
   for (int attempt = 0; attempt < 2; ++attempt) {
     const auto begin = std::chrono::steady_clock::now();
     if (std::system(command.c_str()) != 0) return std::numeric_limits<double>::quiet_NaN();
@@ -115,8 +118,9 @@ double PythonCsvSeconds(const fs::path& file) {
 // Peak resident memory of mining the recording once in a fresh process (this binary re-run
 // with --mine-once, so the memory of building the dataset does not count) [bytes]; NaN on error.
 double MiningPeakRssBytes(const fs::path& root) {
-  const std::string command =
-      "'" + fs::read_symlink("/proc/self/exe").string() + "' --mine-once '" + root.string() + "'";
+  const std::string command = fmt::format("'{}' --mine-once '{}'",
+                                          fs::read_symlink("/proc/self/exe").string(),
+                                          root.string());
   FILE* pipe = ::popen(command.c_str(), "r");
   if (pipe == nullptr) return std::numeric_limits<double>::quiet_NaN();
   long kilobytes = -1;

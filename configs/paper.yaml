@@ -19,16 +19,28 @@ scenarios:
   - scenarios/scenario1.yaml
   - scenarios/scenario2.yaml
   - scenarios/scenario3.yaml
+tables:                        # paper tables (make_tables; experiments/paper_tables.h)
+  columns: [success, at_fault, merge_time, min_ttc, plan_p95]
+  ci: true
+  labels:
+    scenario1_early_merge: S1 early merge
+    scenario2_dense_merge: S2 dense merge
+    scenario3_let_pass: S3 let pass
 planners:
   - name: human                # the recorded merging vehicle, replayed (the paper's cyan box)
+    label: Human
     type: human
   - name: idm_mobil
+    label: IDM/MOBIL
     type: idm_mobil
     control_period_s: 0.1      # reactive rules plan at 10 Hz
   - name: pomdp_abt            # the paper's planner, Table 1 parameters (planners/pomdp_abt)
+    label: POMDP-ABT
     type: pomdp_abt
   - name: mpc                  # receding-horizon MPC via Ceres, cost mirroring the reward
+    label: MPC
     type: mpc
     control_period_s: 0.5      # its knot spacing
   - name: ompl_sst             # OMPL SST kinodynamic space-time search
+    label: OMPL SST
     type: ompl_sst

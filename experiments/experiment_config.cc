@@ -43,10 +43,23 @@ struct PlannerFields {
   template <typename Archive>
   void Serialize(Archive* a) {
     a->Visit("name", &entry.name, yaml::Required(), yaml::NonEmpty());
+    a->Visit("label", &entry.label, yaml::NonEmpty());
     a->Visit("type", &entry.type, yaml::Required(), yaml::NonEmpty());
     a->Visit("control_period_s", &entry.control_period, yaml::Positive(), yaml::Finite());
     a->Visit("budget_ms", &entry.budget_ms, yaml::Positive(), yaml::Finite());
     a->Visit("params", &entry.params);
+  }
+};
+
+struct TablesFields {
+  std::optional<std::vector<std::string>> columns;
+  std::optional<bool> ci;
+  yaml::RawNode labels;
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit("columns", &columns, yaml::NonEmpty());
+    a->Visit("ci", &ci);
+    a->Visit("labels", &labels);
   }
 };
 
@@ -97,6 +110,7 @@ struct ConfigFields {
   std::vector<yaml::RawNode> scenarios{};  // a path, a glob or an IndexSelectionFields each
   std::vector<PlannerFields> planners{};
   SweepFields sweep{};
+  std::optional<TablesFields> tables{};
 
   template <typename Archive>
   void Serialize(Archive* a) {
@@ -114,6 +128,7 @@ struct ConfigFields {
     a->Visit("scenarios", &scenarios, yaml::Required(), yaml::NonEmpty());
     a->Visit("planners", &planners, yaml::Required(), yaml::NonEmpty());
     a->Visit("sweep", &sweep);
+    a->Visit("tables", &tables);
   }
 };
 
@@ -580,6 +595,48 @@ void SelectScenarios(const std::vector<yaml::RawNode>& entries, const std::files
   }
 }
 
+// The `tables` section: known columns, labels naming a scenario or a planner variant.
+void ReadTables(const TablesFields& fields, const std::filesystem::path& file,
+                const yaml::YamlLocations& locations, ExperimentConfig* config) {
+  config->tables_given = true;
+  if (fields.columns) {
+    for (std::size_t i = 0; i < fields.columns->size(); ++i) {
+      const std::string& name = (*fields.columns)[i];
+      if (!IsPaperColumn(name)) {
+        std::string known;
+        for (const std::string& n : PaperColumnNames()) known += (known.empty() ? "" : ", ") + n;
+        locations.Fail(fmt::format("tables.columns[{}]", i), "a paper table column (" + known + ")",
+                       "'" + name + "'");
+      }
+    }
+    config->tables.columns = *fields.columns;
+  }
+  if (fields.ci) config->tables.ci = *fields.ci;
+  if (!fields.labels.present()) return;
+  if (!fields.labels.node.IsMap()) {
+    locations.Fail("tables.labels", "a mapping of scenario or planner names to labels",
+                   yaml::internal::Describe(fields.labels.node));
+  }
+  std::set<std::string> ids;
+  for (const ScenarioSpec& s : config->scenarios) ids.insert(s.name);
+  for (const PlannerVariant& v : config->variants) ids.insert(v.name);
+  for (const PlannerEntry& e : config->planners) ids.insert(e.name);
+  for (const auto& item : fields.labels.node) {
+    const int line = item.first.Mark().is_null() ? fields.labels.line : item.first.Mark().line + 1;
+    const std::string id = item.first.IsScalar() ? item.first.Scalar() : "";
+    const std::string key = "tables.labels." + id;
+    if (ids.count(id) == 0) {
+      throw yaml::YamlError(file.string(), line, key,
+                            "the name of a scenario or planner of this config", "'" + id + "'");
+    }
+    if (!item.second.IsScalar() || item.second.Scalar().empty()) {
+      throw yaml::YamlError(file.string(), line, key, "a non-empty label",
+                            yaml::internal::Describe(item.second));
+    }
+    config->tables.labels[id] = item.second.Scalar();
+  }
+}
+
 ExperimentConfig LoadExperimentDocument(const YAML::Node& document,
                                         const std::filesystem::path& file) {
   ExperimentConfig config;
@@ -686,6 +743,7 @@ ExperimentConfig LoadExperimentDocument(const YAML::Node& document,
                      "'" + config.reference + "'");
     }
   }
+  if (fields.tables) ReadTables(*fields.tables, file, locations, &config);
   return config;
 }
 
@@ -749,6 +807,16 @@ std::string FileText(const std::filesystem::path& file) {
 
 }  // namespace
 
+PaperTableOptions ExperimentConfig::PaperTables() const {
+  PaperTableOptions options = tables;
+  for (const PlannerEntry& entry : planners) {
+    if (!entry.label.empty() && options.labels.count(entry.name) == 0) {
+      options.labels[entry.name] = entry.label;
+    }
+  }
+  return options;
+}
+
 std::string ExperimentConfigToYaml(const ExperimentConfig& config) {
   YAML::Emitter out;
   out << YAML::BeginMap;
@@ -791,8 +859,9 @@ std::string ExperimentConfigToYaml(const ExperimentConfig& config) {
   }
   out << YAML::Key << "planners" << YAML::Value << YAML::BeginSeq;
   for (const PlannerEntry& entry : config.planners) {
-    out << YAML::BeginMap << YAML::Key << "name" << YAML::Value << entry.name << YAML::Key
-        << "type" << YAML::Value << entry.type;
+    out << YAML::BeginMap << YAML::Key << "name" << YAML::Value << entry.name;
+    if (!entry.label.empty()) out << YAML::Key << "label" << YAML::Value << entry.label;
+    out << YAML::Key << "type" << YAML::Value << entry.type;
     out << YAML::Key << "control_period_s" << YAML::Value << yaml::FormatDouble(config.ControlPeriodOf(entry));
     if (entry.budget_ms) out << YAML::Key << "budget_ms" << YAML::Value << yaml::FormatDouble(*entry.budget_ms);
     if (entry.params.present()) out << YAML::Key << "params" << YAML::Value << entry.params.node;
@@ -817,7 +886,19 @@ std::string ExperimentConfigToYaml(const ExperimentConfig& config) {
   }
   out << YAML::Key << "variants" << YAML::Value << YAML::BeginSeq;
   for (const PlannerVariant& v : config.variants) EmitVariant(out, v);
-  out << YAML::EndSeq << YAML::EndMap;
+  out << YAML::EndSeq;
+  // The paper tables' settings (not part of the config hash: they change no result), written
+  // only when the config has a tables section or labels, so make_tables can re-make them.
+  const PaperTableOptions paper = config.PaperTables();
+  if (config.tables_given || !paper.labels.empty()) {
+    out << YAML::Key << "tables" << YAML::Value << YAML::BeginMap;
+    out << YAML::Key << "columns" << YAML::Value << YAML::Flow << paper.columns;
+    out << YAML::Key << "ci" << YAML::Value << paper.ci;
+    out << YAML::Key << "labels" << YAML::Value << YAML::BeginMap;
+    for (const auto& [id, label] : paper.labels) out << YAML::Key << id << YAML::Value << label;
+    out << YAML::EndMap << YAML::EndMap;
+  }
+  out << YAML::EndMap;
   return out.c_str();
 }
 

@@ -15,6 +15,10 @@
 //   write_traces: true
 //   traffic: {mode: replay}     # or reactive / hybrid: TrafficSettings (scenarios/traffic_model.h)
 //   reference: human            # compare.md's reference (default: the first planner)
+//   tables:                     # optional: the paper tables (experiments/paper_tables.h)
+//     columns: [success, at_fault, merge_time, min_ttc, plan_p95]
+//     ci: false                 # 95 % intervals in a second row (default true)
+//     labels: {scenario1_early_merge: "S1 early merge"}   # readable names by scenario/planner
 //   scenarios:                  # in this order; scenario names unique across all entries
 //     - scenarios/scenario1.yaml                      # a file, relative to this file
 //     - exid/scenarios/r0*_t*.yaml                    # a glob (has * ? or [): matching files
@@ -22,6 +26,7 @@
 //   planners:
 //     - {name: human, type: human}
 //     - {name: idm_mobil, type: idm_mobil, control_period_s: 0.1, params: {politeness: 0.3}}
+//     - {name: pomdp_abt, type: pomdp_abt, label: POMDP-ABT}   # label: paper tables, figures
 //   sweep:                      # optional
 //     mode: one_at_a_time       # or grid
 //     include_base: true        # also run every planner unmodified (default true)
@@ -67,6 +72,7 @@
 #include <utility>
 #include <vector>
 
+#include "experiments/paper_tables.h"
 #include "scenarios/scenario.h"
 #include "scenarios/simulator.h"
 #include "scenarios/yaml_fields.h"
@@ -79,6 +85,7 @@ inline constexpr const char* kHumanPlannerType = "human";
 /// One planner entry. `params` is handed to the planner's factory, which reads it strictly.
 struct PlannerEntry {
   std::string name;                       ///< unique; the row label in every table
+  std::string label;                      ///< readable name in paper tables and figures ("": name)
   std::string type;                       ///< registry type name, or "human"
   std::optional<double> control_period;   ///< [s], overrides the experiment's
   std::optional<double> budget_ms;        ///< [ms] per call; default: the control period
@@ -142,6 +149,11 @@ struct ExperimentConfig {
   std::vector<ScenarioSpec> scenarios;    ///< loaded and validated
   std::vector<PlannerEntry> planners;
   SweepSpec sweep;
+  /// The `tables` section (paper tables, experiments/paper_tables.h); tables_given says whether
+  /// the config has one. PaperTables() adds the planners' labels.
+  PaperTableOptions tables;
+  bool tables_given = false;
+  PaperTableOptions PaperTables() const;
   /// Every variant that runs, planner entries in config order, each entry's base variant first
   /// (when included) then its swept variants in sweep order. Filled by LoadExperimentConfig.
   std::vector<PlannerVariant> variants;

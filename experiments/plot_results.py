@@ -17,6 +17,13 @@ into RESULTS_DIR/figures/ (or --out):
 
 Trace file names use the variant's stem: every character outside [A-Za-z0-9._=+-] replaced by
 '_' (TraceStem in experiments/runner.h).
+
+--width column|text draws every figure for a paper at its final size: 3.5 in (an IEEE column)
+or 7.16 in (the text width of two columns) wide, 8 pt text, PDF pages of exactly that width with
+TrueType (Type 42) fonts embedded, PNG at 300 dpi; time-lapse strips are cut into panels that
+stay legible at that width. Without --width the figures are drawn larger, for the screen. Every
+planner variant has one colour in every figure (its position in runs.csv; the human reference
+black), and names are the labels of labels.csv (make_tables) where it has them.
 """
 
 import argparse
@@ -40,6 +47,38 @@ TTC_CAP_S = 5.0  # the metrics' TTC horizon (metrics/run_metrics.h MetricsSettin
 EGO_COLOR = "tab:blue"
 OTHER_COLOR = "red"
 HUMAN_COLOR = "cyan"
+# Okabe-Ito colours (distinguishable with colour-vision deficiencies), without the red and cyan
+# that mark other vehicles and the recorded human; the human reference planner is black.
+PLANNER_COLORS = ["#0072B2", "#E69F00", "#009E73", "#CC79A7", "#8C6D1F", "#56B4E9", "#F0E442",
+                  "#D55E00"]
+HUMAN_PLANNER_COLOR = "#000000"
+WIDTHS_IN = {"column": 3.5, "text": 7.16}
+
+
+class Style:
+    """Figure sizes and fonts: a paper width (inches) or None for the screen sizes."""
+
+    def __init__(self, width_name=None):
+        self.width_name = width_name
+        self.width = WIDTHS_IN.get(width_name) if width_name else None
+        self.dpi = 300 if self.width else 150
+        matplotlib.rcParams["pdf.fonttype"] = 42  # TrueType, never Type 3 (IEEE PDF eXpress)
+        matplotlib.rcParams["ps.fonttype"] = 42
+        if self.width:
+            matplotlib.rcParams.update({
+                "font.size": 8, "axes.titlesize": 8, "axes.labelsize": 8, "legend.fontsize": 7,
+                "xtick.labelsize": 7, "ytick.labelsize": 7, "lines.linewidth": 1.0,
+                "axes.linewidth": 0.6, "grid.linewidth": 0.4, "xtick.major.width": 0.6,
+                "ytick.major.width": 0.6, "savefig.pad_inches": 0.0,
+            })
+
+    @property
+    def paper(self):
+        return self.width is not None
+
+    def size(self, screen, aspect):
+        """(width, height) in inches: the screen size, or the paper width at `aspect` h/w."""
+        return screen if not self.paper else (self.width, self.width * aspect)
 
 
 def trace_stem(variant):
@@ -89,6 +128,23 @@ class Results:
         self.variant_key = key
         self.scenarios = list(OrderedDict.fromkeys(r["scenario"] for r in self.runs))
         self.variants = list(OrderedDict.fromkeys(r[key] for r in self.runs))
+        self.labels = {}
+        labels_path = os.path.join(directory, "labels.csv")
+        if os.path.exists(labels_path):
+            for r in read_csv(labels_path):
+                self.labels[(r["kind"], r["id"])] = r["label"]
+        human = {r[key] for r in self.runs if r.get("type") == "human" or r.get("planner") == "human"}
+        self.colors = {}
+        k = 0
+        for v in self.variants:
+            if v in human:
+                self.colors[v] = HUMAN_PLANNER_COLOR
+            else:
+                self.colors[v] = PLANNER_COLORS[k % len(PLANNER_COLORS)]
+                k += 1
+
+    def label(self, kind, ident):
+        return self.labels.get((kind, ident), ident)
 
     def rows(self, scenario=None, variant=None):
         return [r for r in self.runs
@@ -116,17 +172,20 @@ class Results:
         return out
 
 
-def save(fig, out_dir, name, formats):
+def save(fig, out_dir, name, formats, style):
     paths = []
     for fmt in formats:
         path = os.path.join(out_dir, f"{name}.{fmt}")
-        fig.savefig(path, dpi=150, bbox_inches="tight")
+        if style.paper:
+            fig.savefig(path, dpi=style.dpi)  # the page is exactly the figure's size
+        else:
+            fig.savefig(path, dpi=style.dpi, bbox_inches="tight")
         paths.append(path)
     plt.close(fig)
     return paths
 
 
-def plot_timelapse(results, scenario, variant, out_dir, formats, interval_s):
+def plot_timelapse(results, scenario, variant, out_dir, formats, interval_s, style):
     traces = results.ego_traces(scenario, variant)
     tdir = results.trace_dir(scenario)
     lanes_path = os.path.join(tdir, "lanes.csv")
@@ -204,10 +263,12 @@ def plot_timelapse(results, scenario, variant, out_dir, formats, interval_s):
         keep = (v[:, 0] >= x_lo - 5) & (v[:, 0] <= x_hi + 5)
         if keep.any():
             lane_lines.append(v[keep])
-    # The strip is cut into panels of at most ~200 m so that vehicles stay legible; each panel
-    # spans the lanes in its own stretch.
+    # The strip is cut into panels of at most ~200 m (at 7.16 in; proportionally shorter when
+    # narrower) so that vehicles stay legible; each panel spans the lanes in its own stretch.
     n = len(traces)
-    panels = max(1, int(math.ceil((x_hi - x_lo) / 200.0)))
+    width_in = style.width if style.paper else 14.0
+    panel_m = 200.0 * min(1.0, width_in / 7.16)
+    panels = max(1, int(math.ceil((x_hi - x_lo) / panel_m)))
     edges = np.linspace(x_lo, x_hi, panels + 1)
     limits = []
     for k in range(panels):
@@ -220,10 +281,27 @@ def plot_timelapse(results, scenario, variant, out_dir, formats, interval_s):
         if not ys:
             ys = [ego_view[:, 1].min(), ego_view[:, 1].max()]
         limits.append((a, b, min(ys) - 2.5, max(ys) + 2.5))
-    width_in = 14.0
-    heights = [max(0.9, width_in * (d - c) / (b - a)) for a, b, c, d in limits]
-    fig, axes = plt.subplots(panels, 1, figsize=(width_in, sum(heights) + 0.6 * panels + 0.8),
-                             gridspec_kw={"height_ratios": heights}, squeeze=False)
+    min_panel = 0.35 if style.paper else 0.9
+    heights = [max(min_panel, width_in * (d - c) / (b - a)) for a, b, c, d in limits]
+    if style.paper:
+        # Axis ticks and labels need about 0.3 in per panel, title and legend 0.5 in in all.
+        figsize = (width_in, sum(heights) + 0.3 * panels + 0.5)
+    else:
+        figsize = (width_in, sum(heights) + 0.6 * panels + 0.8)
+    legend_ax = None
+    if style.paper:
+        # A last, empty row holds the legend (constrained layout keeps it inside the page).
+        fig, all_axes = plt.subplots(panels + 1, 1, figsize=figsize, squeeze=False,
+                                     gridspec_kw={"height_ratios": heights + [0.16]},
+                                     layout="constrained")
+        axes, legend_ax = all_axes[:panels], all_axes[panels, 0]
+        legend_ax.axis("off")
+    else:
+        fig, axes = plt.subplots(panels, 1, figsize=figsize, gridspec_kw={"height_ratios": heights},
+                                 squeeze=False)
+    ego_color = results.colors.get(variant, EGO_COLOR)
+    variant_label = results.label("variant", variant)
+    scenario_label = results.label("scenario", scenario)
     labels = []
     for j, target in enumerate(times):
         pts = []
@@ -241,42 +319,56 @@ def plot_timelapse(results, scenario, variant, out_dir, formats, interval_s):
                                          linewidths=0.3, alpha=other_alpha, zorder=2))
         ax.add_collection(PolyCollection(human_boxes, facecolors=HUMAN_COLOR, edgecolors="teal",
                                          linewidths=0.4, alpha=0.7, zorder=3))
-        ax.add_collection(PolyCollection(ego_boxes, facecolors=EGO_COLOR, edgecolors="none",
+        ax.add_collection(PolyCollection(ego_boxes, facecolors=ego_color, edgecolors="none",
                                          alpha=max(0.04, min(0.6, 1.5 / n)), zorder=4))
         for target, (px, py) in labels:
             if a <= px <= b:
-                ax.annotate(f"{target:.0f} s", (px, py), xytext=(0, -11), textcoords="offset points",
-                            ha="center", fontsize=7, color="navy", zorder=5)
+                ax.annotate(f"{target:.0f} s", (px, py), xytext=(0, -9 if style.paper else -11),
+                            textcoords="offset points", ha="center",
+                            fontsize=6 if style.paper else 7, color="navy", zorder=5)
         ax.set_xlim(a, b)
         ax.set_ylim(c, d)
         ax.set_aspect("equal")
-        ax.set_ylabel("across [m]", fontsize=8)
-        ax.tick_params(labelsize=7)
+        ax.set_ylabel("across [m]", fontsize=None if style.paper else 8)
+        if not style.paper:
+            ax.tick_params(labelsize=7)
     axes[-1, 0].set_xlabel(f"along the ego's travel [m] (map rotated by {-math.degrees(angle):.0f}°)")
-    axes[0, 0].set_title(f"{scenario} — {variant}: {n} runs, every {interval_s:g} s")
-    fig.legend(handles=[Patch(color=EGO_COLOR, alpha=0.6, label=f"ego ({variant}), each run"),
-                        Patch(color=OTHER_COLOR, alpha=0.5, label="other vehicles"),
-                        Patch(color=HUMAN_COLOR, alpha=0.8, label="recorded human")],
-               loc="lower center", ncol=3, fontsize=8, frameon=False, bbox_to_anchor=(0.5, -0.02))
-    fig.tight_layout(rect=(0, 0.03, 1, 1))
-    return save(fig, out_dir, f"timelapse_{trace_stem(scenario)}_{trace_stem(variant)}", formats)
+    axes[0, 0].set_title(f"{scenario_label} — {variant_label}: {n} runs, every {interval_s:g} s")
+    handles = [Patch(color=ego_color, alpha=0.6, label=f"ego ({variant_label}), each run"),
+               Patch(color=OTHER_COLOR, alpha=0.5, label="other vehicles"),
+               Patch(color=HUMAN_COLOR, alpha=0.8, label="recorded human")]
+    if style.paper:
+        legend_ax.legend(handles=handles, loc="center", ncol=3, frameon=False,
+                         borderaxespad=0.0, handlelength=1.2, columnspacing=1.0)
+    else:
+        fig.legend(handles=handles, loc="lower center", ncol=3, fontsize=8, frameon=False,
+                   bbox_to_anchor=(0.5, -0.02))
+        fig.tight_layout(rect=(0, 0.03, 1, 1))
+    return save(fig, out_dir, f"timelapse_{trace_stem(scenario)}_{trace_stem(variant)}", formats,
+                style)
 
 
-def plot_inputs(results, scenario, variant, out_dir, formats):
+def plot_inputs(results, scenario, variant, out_dir, formats, style):
     traces = results.ego_traces(scenario, variant)
     if not traces:
         return []
     n = len(traces)
     alpha = max(0.03, min(0.8, 2.0 / n))
-    fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
+    color = results.colors.get(variant, EGO_COLOR)
+    width = 1.0 if style.paper else 1.2
+    fig, axes = plt.subplots(3, 1, figsize=style.size((8, 7), 0.8), sharex=True,
+                             layout="constrained" if style.paper else None)
     for tr in traces:
         t, v, a, dtheta = columns(tr, "t", "v", "a", "dtheta")
-        axes[0].plot(t, v, color=EGO_COLOR, alpha=alpha, linewidth=1.2)
-        axes[1].plot(t, a, color=EGO_COLOR, alpha=alpha, linewidth=1.2, drawstyle="steps-post")
-        axes[2].plot(t, np.degrees(dtheta), color=EGO_COLOR, alpha=alpha, linewidth=1.2,
+        axes[0].plot(t, v, color=color, alpha=alpha, linewidth=width)
+        axes[1].plot(t, a, color=color, alpha=alpha, linewidth=width, drawstyle="steps-post")
+        axes[2].plot(t, np.degrees(dtheta), color=color, alpha=alpha, linewidth=width,
                      drawstyle="steps-post")
     human_path = os.path.join(results.trace_dir(scenario), "recorded_ego.csv")
-    handles = [Line2D([], [], color=EGO_COLOR, label=f"{variant} ({n} runs; opacity: runs sharing a value)")]
+    variant_label = results.label("variant", variant)
+    handles = [Line2D([], [], color=color,
+                      label=f"{variant_label} ({n} runs)" if style.paper
+                      else f"{variant_label} ({n} runs; opacity: runs sharing a value)")]
     if os.path.exists(human_path):
         human = read_csv(human_path)
         if human:
@@ -289,16 +381,28 @@ def plot_inputs(results, scenario, variant, out_dir, formats):
     axes[2].set_xlabel("t [s]")
     for ax in axes:
         ax.grid(True, alpha=0.3)
-    axes[0].legend(handles=handles, fontsize=7, loc="best")
-    axes[0].set_title(f"{scenario} — {variant}: speed and inputs")
-    return save(fig, out_dir, f"inputs_{trace_stem(scenario)}_{trace_stem(variant)}", formats)
+    axes[0].legend(handles=handles, fontsize=None if style.paper else 7, loc="best")
+    axes[0].set_title(f"{results.label('scenario', scenario)} — {variant_label}: speed and inputs")
+    return save(fig, out_dir, f"inputs_{trace_stem(scenario)}_{trace_stem(variant)}", formats,
+                style)
 
 
-def plot_boxes(results, column, label, name, out_dir, formats, cap=None):
+def plot_boxes(results, column, label, name, out_dir, formats, style, cap=None):
     scenarios = results.scenarios
-    fig, axes = plt.subplots(1, len(scenarios), figsize=(max(5, 1.0 + 0.9 * len(results.variants)) * len(scenarios) / 1.6 + 2, 4.2),
-                             squeeze=False)
-    for ax, scenario in zip(axes[0], scenarios):
+    if style.paper and style.width_name == "column":
+        # One column: the scenarios stacked, each panel as wide as the column.
+        fig, axes = plt.subplots(len(scenarios), 1, figsize=(style.width, 1.45 * len(scenarios) + 0.2),
+                                 squeeze=False, layout="constrained")
+        panel_axes = axes[:, 0]
+    elif style.paper:
+        fig, axes = plt.subplots(1, len(scenarios), figsize=(style.width, 2.3), squeeze=False,
+                                 layout="constrained")
+        panel_axes = axes[0]
+    else:
+        fig, axes = plt.subplots(1, len(scenarios), figsize=(max(5, 1.0 + 0.9 * len(results.variants)) * len(scenarios) / 1.6 + 2, 4.2),
+                                 squeeze=False)
+        panel_axes = axes[0]
+    for ax, scenario in zip(panel_axes, scenarios):
         data, labels = [], []
         for variant in results.variants:
             values = []
@@ -309,24 +413,31 @@ def plot_boxes(results, column, label, name, out_dir, formats, cap=None):
                 if math.isfinite(x):
                     values.append(x)
             data.append(values if values else [math.nan])
-            labels.append(variant)
-        ax.boxplot(data, showmeans=True, showfliers=False, meanprops={"marker": "^", "markerfacecolor": "white",
-                                                     "markeredgecolor": "black", "markersize": 5})
-        for i, values in enumerate(data, start=1):
+            labels.append(results.label("variant", variant))
+        ax.boxplot(data, showmeans=True, showfliers=False,
+                   meanprops={"marker": "^", "markerfacecolor": "white", "markeredgecolor": "black",
+                              "markersize": 4 if style.paper else 5},
+                   medianprops={"color": "black"})
+        for i, (values, variant) in enumerate(zip(data, results.variants), start=1):
             jitter = np.linspace(-0.12, 0.12, len(values)) if len(values) > 1 else [0.0]
-            ax.scatter(np.full(len(values), i) + jitter, values, s=6, color=EGO_COLOR, alpha=0.5, zorder=3)
+            ax.scatter(np.full(len(values), i) + jitter, values, s=4 if style.paper else 6,
+                       color=results.colors.get(variant, EGO_COLOR), alpha=0.6, zorder=3)
         ax.set_xticks(range(1, len(labels) + 1))
-        ax.set_xticklabels(labels, rotation=30 if len(labels) > 3 else 0, ha="right" if len(labels) > 3 else "center",
-                           fontsize=8)
-        ax.set_title(scenario, fontsize=9)
+        rotate = len(labels) > 3
+        ax.set_xticklabels(labels, rotation=(25 if style.paper else 30) if rotate else 0,
+                           ha="right" if rotate else "center",
+                           fontsize=None if style.paper else 8)
+        ax.set_title(results.label("scenario", scenario), fontsize=None if style.paper else 9)
         ax.set_ylabel(label)
         ax.grid(True, axis="y", alpha=0.3)
-    fig.tight_layout()
-    return save(fig, out_dir, name, formats)
+    if not style.paper:
+        fig.tight_layout()
+    return save(fig, out_dir, name, formats, style)
 
 
-def plot_plan_cdf(results, out_dir, formats):
-    fig, ax = plt.subplots(figsize=(7, 4.5))
+def plot_plan_cdf(results, out_dir, formats, style):
+    fig, ax = plt.subplots(figsize=style.size((7, 4.5), 0.62 if style.width_name == "column" else 0.4),
+                           layout="constrained" if style.paper else None)
     plotted = 0
     source = "every planning call"
     for variant in results.variants:
@@ -341,19 +452,22 @@ def plot_plan_cdf(results, out_dir, formats):
         values = np.sort([v for v in values if math.isfinite(v) and v > 0])
         if len(values) == 0:
             continue
-        ax.step(values, np.arange(1, len(values) + 1) / len(values), where="post", label=f"{variant} (n={len(values)})")
+        ax.step(values, np.arange(1, len(values) + 1) / len(values), where="post",
+                color=results.colors.get(variant, EGO_COLOR),
+                label=f"{results.label('variant', variant)} (n={len(values)})")
         plotted += 1
     if plotted == 0:
         ax.text(0.5, 0.5, "no planning calls (only the human reference)", ha="center", va="center",
                 transform=ax.transAxes)
     else:
         ax.set_xscale("log")
-        ax.legend(fontsize=7, loc="best")
+        ax.legend(fontsize=None if style.paper else 7, loc="best")
     ax.set_xlabel("planning time [ms]")
     ax.set_ylabel("fraction of calls ≤ x")
-    ax.set_title(f"CDF of planning time per planner ({source})")
+    ax.set_title(f"Planning time per planner ({source})" if style.paper
+                 else f"CDF of planning time per planner ({source})")
     ax.grid(True, which="both", alpha=0.3)
-    return save(fig, out_dir, "cdf_plan_time", formats)
+    return save(fig, out_dir, "cdf_plan_time", formats, style)
 
 
 def main(argv=None):
@@ -364,7 +478,10 @@ def main(argv=None):
     parser.add_argument("--planners", help="only these variants (comma-separated) for per-planner figures")
     parser.add_argument("--scenarios", help="only these scenarios (comma-separated)")
     parser.add_argument("--interval", type=float, default=1.0, help="time-lapse interval [s] (default 1)")
+    parser.add_argument("--width", choices=sorted(WIDTHS_IN),
+                        help="draw for a paper: column (3.5 in) or text (7.16 in) wide, 8 pt text")
     args = parser.parse_args(argv)
+    style = Style(args.width)
 
     results = Results(args.results_dir)
     out_dir = args.out or os.path.join(args.results_dir, "figures")
@@ -375,12 +492,16 @@ def main(argv=None):
     written = []
     for scenario in scenarios:
         for variant in variants:
-            written += plot_timelapse(results, scenario, variant, out_dir, formats, args.interval)
-            written += plot_inputs(results, scenario, variant, out_dir, formats)
-    written += plot_boxes(results, "merge_time_s", "merge time [s]", "box_merge_time", out_dir, formats)
-    written += plot_boxes(results, "min_ttc_s", f"min TTC [s] (censored at {TTC_CAP_S:g} s)", "box_min_ttc",
-                          out_dir, formats, cap=TTC_CAP_S)
-    written += plot_plan_cdf(results, out_dir, formats)
+            written += plot_timelapse(results, scenario, variant, out_dir, formats, args.interval,
+                                      style)
+            written += plot_inputs(results, scenario, variant, out_dir, formats, style)
+    written += plot_boxes(results, "merge_time_s", "merge time [s]", "box_merge_time", out_dir, formats,
+                          style)
+    ttc_label = (f"min TTC [s] (≤ {TTC_CAP_S:g})" if style.paper
+                 else f"min TTC [s] (censored at {TTC_CAP_S:g} s)")
+    written += plot_boxes(results, "min_ttc_s", ttc_label, "box_min_ttc", out_dir, formats, style,
+                          cap=TTC_CAP_S)
+    written += plot_plan_cdf(results, out_dir, formats, style)
     if not any(os.path.basename(p).startswith("timelapse_") for p in written):
         print("plot_results: no traces (write_traces: false?): time-lapse and input figures skipped",
               file=sys.stderr)

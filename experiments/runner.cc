@@ -561,7 +561,8 @@ std::filesystem::path RunExperiment(const ExperimentConfig& config, const Runner
   WriteRunsCsv(final_runs, runs_csv);
   TablesOptions tables;
   tables.reference = options.reference.empty() ? config.ReferenceVariant() : options.reference;
-  WriteTables(final_runs, out_dir, tables);
+  const PaperTableOptions paper = config.PaperTables();
+  WriteTables(final_runs, out_dir, tables, &paper);
   manifest.Finish(final_runs);
   return out_dir;
 }

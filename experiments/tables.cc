@@ -10,6 +10,7 @@
 #include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
 
+#include "experiments/paper_tables.h"
 #include "metrics/run_metrics.h"
 #include "metrics/statistics.h"
 #include "scenarios/seeds.h"
@@ -557,8 +558,9 @@ std::string SummaryMarkdown(const std::vector<SummaryRow>& rows) {
 }
 
 void WriteTables(const RunsTable& runs, const std::filesystem::path& out_dir,
-                 const TablesOptions& options) {
+                 const TablesOptions& options, const PaperTableOptions* paper) {
   const std::vector<SummaryRow> rows = Summarize(runs, options);
+  WritePaperTables(rows, out_dir, paper != nullptr ? *paper : PaperTableOptions());
   WriteSummaryFiles(rows, options, out_dir);
   const std::string reference = ResolveReference(runs, options);
   bool found = false;
@@ -568,8 +570,20 @@ void WriteTables(const RunsTable& runs, const std::filesystem::path& out_dir,
   WriteCompareFiles(Compare(runs, resolved), reference, found, options, out_dir);
 }
 
-std::string MakeTables(const std::filesystem::path& results_dir, const std::string& reference) {
+std::string MakeTables(const std::filesystem::path& results_dir, const std::string& reference,
+                       const std::vector<std::string>& paper_columns,
+                       std::optional<bool> paper_ci) {
   const RunsTable runs = ReadRunsCsv(results_dir / "runs.csv");
+  PaperTableOptions paper = PaperTableOptionsFromManifest(results_dir / "manifest.yaml");
+  if (!paper_columns.empty()) paper.columns = paper_columns;
+  if (paper_ci) paper.ci = *paper_ci;
+  for (const std::string& column : paper.columns) {
+    if (!IsPaperColumn(column)) {
+      std::string known;
+      for (const std::string& n : PaperColumnNames()) known += (known.empty() ? "" : ", ") + n;
+      throw std::runtime_error("unknown paper table column '" + column + "' (known: " + known + ")");
+    }
+  }
   TablesOptions options;
   options.reference = reference;
   const std::filesystem::path manifest = results_dir / "manifest.yaml";
@@ -584,7 +598,7 @@ std::string MakeTables(const std::filesystem::path& results_dir, const std::stri
     }
   }
   options.reference = ResolveReference(runs, options);
-  WriteTables(runs, results_dir, options);
+  WriteTables(runs, results_dir, options, &paper);
   return options.reference;
 }
 

@@ -17,6 +17,7 @@
 #include <filesystem>
 #include <limits>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -35,6 +36,8 @@ struct TablesOptions {
   /// min_ttc_s values above this (inf included) count as this [s]; the metrics' TTC horizon.
   double ttc_cap_s = 5.0;
 };
+
+struct PaperTableOptions;
 
 /// One metric of one summary row: a rate (mean = successes / n, ci = Wilson) or a number
 /// (mean, sd over the n finite values, ci = bootstrap of the mean).
@@ -79,14 +82,19 @@ std::string ResolveReference(const RunsTable& runs, const TablesOptions& options
 /// The Markdown summary table alone (the README shows it).
 std::string SummaryMarkdown(const std::vector<SummaryRow>& rows);
 
-/// Writes summary.{csv,md,tex} and compare.{csv,md,tex} into `out_dir`.
+/// Writes summary.{csv,md,tex} and compare.{csv,md,tex} into `out_dir`, and the paper tables
+/// (paper_table.tex, paper_table_compact.tex, labels.csv: experiments/paper_tables.h) with
+/// `paper` (nullptr: the defaults).
 void WriteTables(const RunsTable& runs, const std::filesystem::path& out_dir,
-                 const TablesOptions& options = {});
+                 const TablesOptions& options = {}, const PaperTableOptions* paper = nullptr);
 
 /// make_tables: re-makes the tables of `results_dir` from its runs.csv. The reference is
 /// `reference` if not empty, else manifest.yaml's config.reference if there is a manifest, else
-/// the first variant. Returns the reference used. Throws std::runtime_error on a missing or
-/// malformed runs.csv.
-std::string MakeTables(const std::filesystem::path& results_dir, const std::string& reference = "");
+/// the first variant; the paper tables take manifest.yaml's config.tables, with `paper_columns`
+/// (if not empty) and `paper_ci` (if given) in place of its columns and ci. Returns the reference
+/// used. Throws std::runtime_error on a missing or malformed runs.csv or an unknown column.
+std::string MakeTables(const std::filesystem::path& results_dir, const std::string& reference = "",
+                       const std::vector<std::string>& paper_columns = {},
+                       std::optional<bool> paper_ci = std::nullopt);
 
 }  // namespace merge

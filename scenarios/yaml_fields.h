@@ -256,7 +256,7 @@ class YamlReader {
   /// An enum given by name; `names` lists every accepted name.
   template <typename E, typename... Checks>
   void VisitEnum(std::string_view key, E* value, const std::vector<EnumName<E>>& names,
-                 const Checks&... checks) {
+                 [[maybe_unused]] const Checks&... checks) {
     constexpr bool kRequired = (std::is_same_v<Checks, Required> || ...);
     const std::optional<std::size_t> index = Find(key);
     if (!index) {

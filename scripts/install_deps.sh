@@ -12,6 +12,9 @@ PACKAGES=(
   python3 python3-matplotlib python3-numpy
   slurm-wlm munge   # experiments/slurm/ and its single-node cluster test
   clang-14 libclang-rt-14-dev ninja-build   # scripts/run_hardening.sh: ASan+UBSan and libFuzzer
+  # examples/latex/paper.tex (IEEEtran) and its test: pdflatex, booktabs, Times; pdffonts, pdfinfo
+  texlive-latex-base texlive-latex-recommended texlive-publishers texlive-fonts-recommended
+  poppler-utils
 )
 
 missing=()
