@@ -6,12 +6,14 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include <CLI/CLI.hpp>
+#include <fmt/format.h>
 
 #include "experiments/experiment_config.h"
 #include "experiments/runner.h"
@@ -27,6 +29,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> planners, scenarios;
   int jobs = 0;
   bool progress = false, quiet = false, resume = false, isolate = false, dry_run = false;
+  bool report = false;
   // No CLI::ExistingFile check: a missing config is reported by the config loader, as one
   // "run_experiment: FILE: cannot open the file" line like every other bad input.
   app.add_option("configs", configs, "experiment configs (YAML)")->required();
@@ -50,6 +53,8 @@ int main(int argc, char** argv) {
   app.add_flag("--dry-run", dry_run, "load and check the configs, list the variants and runs, run nothing");
   app.add_flag("--progress", progress, "progress on stderr even when it is not a terminal");
   app.add_flag("--quiet", quiet, "no progress output");
+  app.add_flag("--report", report,
+               "also write <results>/report.html (make_report: tables, figures, replay of any run)");
   CLI11_PARSE(app, argc, argv);
 
   merge::RunnerOptions options;
@@ -105,6 +110,16 @@ int main(int argc, char** argv) {
                 << (config.write_traces ? ", traces/" : "") << ")\n\n"
                 << merge::SummaryMarkdown(merge::Summarize(merge::ReadRunsCsv(folder / "runs.csv")))
                 << '\n';
+      if (report) {
+        // make_report sits beside this binary (a CMake-generated wrapper of make_report.py).
+        const std::filesystem::path tool =
+            std::filesystem::canonical("/proc/self/exe").parent_path() / "make_report";
+        const std::string command = fmt::format("'{}' '{}'", tool.string(), folder.string());
+        if (std::system(command.c_str()) != 0) {
+          std::cerr << "run_experiment: " << command << " failed\n";
+          return 1;
+        }
+      }
     } catch (const std::exception& error) {
       std::cerr << "run_experiment: " << config.file.string() << ": " << error.what() << '\n';
       return 1;

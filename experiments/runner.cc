@@ -75,6 +75,17 @@ void WritePlanTrace(const SimulationTrace& trace, const std::filesystem::path& f
   }
 }
 
+// The planners' predicted trajectories, one row per point: the call's time, then the point's.
+void WritePredictedTrace(const SimulationTrace& trace, const std::filesystem::path& file) {
+  std::ofstream out(file);
+  out << "call_t,t,x,y\n";
+  for (const PlanCall& call : trace.plan_calls) {
+    for (const auto& [t, x, y] : call.predicted) {
+      out << fmt::format("{:.3f},{:.3f},{:.3f},{:.3f}\n", call.t, call.t + t, x, y);
+    }
+  }
+}
+
 void WriteOthersHeader(std::ofstream& out) { out << "t,track_id,x,y,heading,length,width,lane,p,reactive\n"; }
 
 void WriteOtherSample(std::ofstream& out, double t, const AgentSample& a) {
@@ -153,6 +164,10 @@ Controller MakeController(Planner* planner, double budget_ms) {
     decision.record.requested_dtheta = result.control.dtheta;
     decision.record.stats = result.stats;
     decision.record.message = result.message;
+    decision.record.predicted.reserve(result.predicted_trajectory.size());
+    for (const PlannedPoint& point : result.predicted_trajectory) {
+      decision.record.predicted.push_back({point.t, point.x, point.y});
+    }
     return decision;
   };
 }
@@ -235,6 +250,9 @@ std::string ExecuteRun(const PlannedRun& planned, const LoadedScenario& scenario
     const std::string stem = fmt::format("{}_run{:03d}", TraceStem(key.variant), key.run);
     WriteEgoTrace(trace, *trace_dir / (stem + ".csv"));
     if (!trace.plan_calls.empty()) WritePlanTrace(trace, *trace_dir / (stem + "_plan.csv"));
+    const bool predicts = std::any_of(trace.plan_calls.begin(), trace.plan_calls.end(),
+                                      [](const PlanCall& call) { return !call.predicted.empty(); });
+    if (predicts) WritePredictedTrace(trace, *trace_dir / (stem + "_predicted.csv"));
     if (trace.traffic != "replay") WriteOthersTrace(trace, *trace_dir / (stem + "_others.csv"));
   }
   return RowText(key, config_hash, metrics);

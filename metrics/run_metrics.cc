@@ -43,6 +43,7 @@ void VisitColumns(Metrics& m, Visitor&& visit) {
   visit("duration_s", m.duration_s, false);
   // Safety.
   visit("min_ttc_s", m.min_ttc_s, false);
+  visit("min_ttc_t_s", m.min_ttc_t_s, false);
   visit("min_thw_s", m.min_thw_s, false);
   visit("min_gap_m", m.min_gap_m, false);
   visit("post_merge_min_gap_follower_m", m.post_merge_min_gap_follower_m, false);
@@ -374,9 +375,13 @@ RunMetrics ComputeRunMetrics(const SimulationTrace& trace, const MetricsSettings
     const Vec2 ego_velocity = s.v * Vec2(std::cos(s.heading), std::sin(s.heading));
     for (const AgentSample& other : trace.others[k]) {
       const OrientedBox other_box{Vec2(other.x, other.y), other.heading, other.length, other.width};
-      m.min_ttc_s = std::min(
-          m.min_ttc_s, TimeToCollision(ego_box, ego_velocity, other_box, Vec2(other.vx, other.vy),
-                                       settings.ttc_horizon_s, settings.ttc_step_s));
+      const double ttc = TimeToCollision(ego_box, ego_velocity, other_box,
+                                         Vec2(other.vx, other.vy), settings.ttc_horizon_s,
+                                         settings.ttc_step_s);
+      if (ttc < m.min_ttc_s) {
+        m.min_ttc_s = ttc;
+        m.min_ttc_t_s = s.t;
+      }
     }
     const LaneNeighbors neighbors = NeighborsInLane(s.lane, s.p, s.length, trace.others[k]);
     if (std::isfinite(neighbors.leader_gap_m)) {

@@ -144,6 +144,8 @@ struct RunMetrics {
   /// (vx, vy); +inf if no projected overlap within ttc_horizon_s. Vehicles closing from behind
   /// count too.
   double min_ttc_s = kInf;
+  /// Time of the step where min_ttc_s occurred [s]; NaN when min_ttc_s is +inf.
+  double min_ttc_t_s = std::numeric_limits<double>::quiet_NaN();
   /// Min over steps of the time headway max(gap, 0) / v_ego to the leader in the ego's lane
   /// (steps with v_ego > 0 and a leader); +inf if none.
   double min_thw_s = kInf;

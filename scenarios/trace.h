@@ -4,6 +4,7 @@
 // PlanCall per planning call, the other vehicles at every step.
 
 #include <cstdint>
+#include <array>
 #include <map>
 #include <string>
 #include <vector>
@@ -56,6 +57,8 @@ struct PlanCall {
   double requested_a = 0.0, requested_dtheta = 0.0;  ///< as returned by the planner
   std::map<std::string, double> stats;  ///< planner diagnostics (tree size, episodes, ...)
   std::string message;                  ///< error text for kError
+  /// The planner's predicted ego trajectory, where it gives one: {t after the call [s], x, y}.
+  std::vector<std::array<double, 3>> predicted;
 };
 
 /// How a run ended.

@@ -15,6 +15,7 @@ PACKAGES=(
   # examples/latex/paper.tex (IEEEtran) and its test: pdflatex, booktabs, Times; pdffonts, pdfinfo
   texlive-latex-base texlive-latex-recommended texlive-publishers texlive-fonts-recommended
   poppler-utils
+  chromium   # tests/experiments/report_test.cc: the HTML report in headless Chromium
 )
 
 missing=()

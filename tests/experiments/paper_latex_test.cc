@@ -26,7 +26,9 @@ using testing::Shell;
 // The paper experiment, one run per planner and scenario, with figures at both widths.
 const fs::path& PaperResults() {
   static const fs::path results = [] {
-    const fs::path dir = testing::TempDir("paper_latex");
+    // One folder per test: ctest runs each test of this file as its own process, in parallel.
+    const fs::path dir = testing::TempDir(
+        std::string("paper_latex_") + ::testing::UnitTest::GetInstance()->current_test_info()->name());
     const ExperimentConfig config = LoadExperimentConfig(testing::kSource / "configs" / "paper.yaml");
     RunnerOptions options;
     options.progress = false;
