@@ -25,14 +25,14 @@ page's own checks (tests/experiments/report_test.cc drives it in headless Chromi
 
 import argparse
 import base64
-import csv
 import html
 import json
 import math
 import os
-import re
 import sys
-from collections import OrderedDict, defaultdict
+from collections import OrderedDict
+
+from results_common import planner_colors, read_csv, read_labels, trace_stem
 
 EGO_HZ = 10.0     # ego samples kept per second
 OTHERS_HZ = 5.0   # other vehicles' samples kept per second
@@ -51,15 +51,6 @@ SUMMARY_COLUMNS = [
     ("comfortable", "comfortable [%]", "rate", 0),
     ("plan_ms_p95", "plan p95 [ms]", "mean", 1),
 ]
-
-
-def trace_stem(variant):
-    return re.sub(r"[^A-Za-z0-9._=+-]", "_", variant)
-
-
-def read_csv(path):
-    with open(path, newline="") as f:
-        return list(csv.DictReader(f))
 
 
 def number(text):
@@ -99,11 +90,7 @@ class Report:
         self.variant_key = "variant" if "variant" in self.runs[0] else "planner"
         self.scenarios = list(OrderedDict.fromkeys(r["scenario"] for r in self.runs))
         self.variants = list(OrderedDict.fromkeys(r[self.variant_key] for r in self.runs))
-        self.labels = {}
-        path = os.path.join(directory, "labels.csv")
-        if os.path.exists(path):
-            for r in read_csv(path):
-                self.labels[(r["kind"], r["id"])] = r["label"]
+        self.labels = read_labels(directory)
         self.tiers = {}
         if "tier" in self.runs[0]:
             for r in self.runs:
@@ -276,13 +263,7 @@ def build(report):
     summary = report.summary()
     compare = report.compare()
     figures, skipped = report.figures()
-    colors = {}
-    palette = ["#0072B2", "#E69F00", "#009E73", "#CC79A7", "#8C6D1F", "#56B4E9", "#F0E442", "#D55E00"]
-    k = 0
-    for v in report.variants:
-        human = any(r[report.variant_key] == v and r.get("type") == "human" for r in report.runs)
-        colors[v] = "#000000" if human else palette[k % len(palette)]
-        k += 0 if human else 1
+    colors = planner_colors(report.runs, report.variant_key, report.variants)
     index = {"scenarios": [], "variants": [{"id": v, "label": report.label("variant", v),
                                             "color": colors[v]} for v in report.variants],
              "runs": {}, "summary": summary, "compare": compare,

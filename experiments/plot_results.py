@@ -27,10 +27,8 @@ black), and names are the labels of labels.csv (make_tables) where it has them.
 """
 
 import argparse
-import csv
 import math
 import os
-import re
 import sys
 from collections import OrderedDict, defaultdict
 
@@ -43,15 +41,12 @@ from matplotlib.collections import PolyCollection  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
 
+from results_common import planner_colors, read_csv, read_labels, trace_stem  # noqa: E402
+
 TTC_CAP_S = 5.0  # the metrics' TTC horizon (metrics/run_metrics.h MetricsSettings)
 EGO_COLOR = "tab:blue"
 OTHER_COLOR = "red"
 HUMAN_COLOR = "cyan"
-# Okabe-Ito colours (distinguishable with colour-vision deficiencies), without the red and cyan
-# that mark other vehicles and the recorded human; the human reference planner is black.
-PLANNER_COLORS = ["#0072B2", "#E69F00", "#009E73", "#CC79A7", "#8C6D1F", "#56B4E9", "#F0E442",
-                  "#D55E00"]
-HUMAN_PLANNER_COLOR = "#000000"
 WIDTHS_IN = {"column": 3.5, "text": 7.16}
 
 
@@ -79,15 +74,6 @@ class Style:
     def size(self, screen, aspect):
         """(width, height) in inches: the screen size, or the paper width at `aspect` h/w."""
         return screen if not self.paper else (self.width, self.width * aspect)
-
-
-def trace_stem(variant):
-    return re.sub(r"[^A-Za-z0-9._=+-]", "_", variant)
-
-
-def read_csv(path):
-    with open(path, newline="") as f:
-        return list(csv.DictReader(f))
 
 
 def number(text):
@@ -128,20 +114,8 @@ class Results:
         self.variant_key = key
         self.scenarios = list(OrderedDict.fromkeys(r["scenario"] for r in self.runs))
         self.variants = list(OrderedDict.fromkeys(r[key] for r in self.runs))
-        self.labels = {}
-        labels_path = os.path.join(directory, "labels.csv")
-        if os.path.exists(labels_path):
-            for r in read_csv(labels_path):
-                self.labels[(r["kind"], r["id"])] = r["label"]
-        human = {r[key] for r in self.runs if r.get("type") == "human" or r.get("planner") == "human"}
-        self.colors = {}
-        k = 0
-        for v in self.variants:
-            if v in human:
-                self.colors[v] = HUMAN_PLANNER_COLOR
-            else:
-                self.colors[v] = PLANNER_COLORS[k % len(PLANNER_COLORS)]
-                k += 1
+        self.labels = read_labels(directory)
+        self.colors = planner_colors(self.runs, key, self.variants)
 
     def label(self, kind, ident):
         return self.labels.get((kind, ident), ident)

@@ -149,22 +149,6 @@ std::string CsvNumber(double value) {
   return fmt::format("{:.6g}", value);
 }
 
-std::string LatexEscape(const std::string& text) {
-  std::string out;
-  for (const char c : text) {
-    switch (c) {
-      case '_': case '%': case '&': case '#': case '$': case '{': case '}':
-        out += '\\';
-        out += c;
-        break;
-      case '~': out += "\\textasciitilde{}"; break;
-      case '^': out += "\\textasciicircum{}"; break;
-      case '\\': out += "\\textbackslash{}"; break;
-      default: out += c;
-    }
-  }
-  return out;
-}
 
 std::string MarkdownEscape(const std::string& text) {
   std::string out;
@@ -600,6 +584,23 @@ std::string MakeTables(const std::filesystem::path& results_dir, const std::stri
   options.reference = ResolveReference(runs, options);
   WriteTables(runs, results_dir, options, &paper);
   return options.reference;
+}
+
+std::string LatexEscape(const std::string& text) {
+  std::string out;
+  for (const char c : text) {
+    switch (c) {
+      case '_': case '%': case '&': case '#': case '$': case '{': case '}':
+        out += '\\';
+        out += c;
+        break;
+      case '~': out += "\\textasciitilde{}"; break;
+      case '^': out += "\\textasciicircum{}"; break;
+      case '\\': out += "\\textbackslash{}"; break;
+      default: out += c;
+    }
+  }
+  return out;
 }
 
 }  // namespace merge

@@ -79,6 +79,9 @@ std::vector<CompareRow> Compare(const RunsTable& runs, const TablesOptions& opti
 /// The reference Compare uses: options.reference, or the first variant of `runs`.
 std::string ResolveReference(const RunsTable& runs, const TablesOptions& options);
 
+/// `text` with LaTeX's special characters escaped (_ % & # $ { } ~ ^ \).
+std::string LatexEscape(const std::string& text);
+
 /// The Markdown summary table alone (the README shows it).
 std::string SummaryMarkdown(const std::vector<SummaryRow>& rows);
 
