@@ -139,3 +139,22 @@ TEST(ReportTest, ReplayWorksInHeadlessChromiumAlsoWhenMoved) {
 
 }  // namespace
 }  // namespace merge
+
+namespace merge {
+namespace {
+
+// run_experiment --report writes the report beside the results.
+TEST(ReportTest, RunExperimentWritesItWithReport) {
+  const fs::path dir = testing::TempDir("report_flag");
+  const fs::path config = testing::kSource / "tests" / "bad_inputs" / "experiments" / "small.yaml";
+  const int status = Shell(fmt::format("'{}' '{}' --quiet --jobs 1 --report --out '{}'",
+                                       (testing::ToolsDir() / "run_experiment").string(),
+                                       config.string(), (dir / "results").string()),
+                           dir / "run.log");
+  ASSERT_EQ(status, 0) << ReadText(dir / "run.log");
+  EXPECT_TRUE(fs::exists(dir / "results" / "report.html")) << ReadText(dir / "run.log");
+  EXPECT_THAT(ReadText(dir / "run.log"), HasSubstr("report.html"));
+}
+
+}  // namespace
+}  // namespace merge
