@@ -603,10 +603,8 @@ void ReadTables(const TablesFields& fields, const std::filesystem::path& file,
     for (std::size_t i = 0; i < fields.columns->size(); ++i) {
       const std::string& name = (*fields.columns)[i];
       if (!IsPaperColumn(name)) {
-        std::string known;
-        for (const std::string& n : PaperColumnNames()) known += (known.empty() ? "" : ", ") + n;
-        locations.Fail(fmt::format("tables.columns[{}]", i), "a paper table column (" + known + ")",
-                       "'" + name + "'");
+        locations.Fail(fmt::format("tables.columns[{}]", i),
+                       "a paper table column (" + PaperColumnList() + ")", "'" + name + "'");
       }
     }
     config->tables.columns = *fields.columns;

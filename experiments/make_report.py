@@ -32,13 +32,14 @@ import os
 import sys
 from collections import OrderedDict
 
-from results_common import planner_colors, read_csv, read_labels, trace_stem
+from results_common import ResultsFolder, read_csv, trace_stem
 
 EGO_HZ = 10.0     # ego samples kept per second
 OTHERS_HZ = 5.0   # other vehicles' samples kept per second
 FIGURE_BUDGET_BYTES = 6_000_000  # inline PNGs beyond this are left out (listed as such)
 
-# The summary table's columns: (summary.csv prefix, header, kind, digits).
+# The summary table's metric columns: (summary.csv prefix, header, kind, digits); the page shows
+# them in this order, after scenario, tier, planner and runs.
 SUMMARY_COLUMNS = [
     ("success", "success [%]", "rate", 0),
     ("collision", "collision [%]", "rate", 0),
@@ -81,23 +82,13 @@ def decimate(rows, hz):
     return out
 
 
-class Report:
+class Report(ResultsFolder):
     def __init__(self, directory):
-        self.dir = directory
-        self.runs = read_csv(os.path.join(directory, "runs.csv"))
-        if not self.runs:
-            raise SystemExit(f"make_report: {directory}/runs.csv has no runs")
-        self.variant_key = "variant" if "variant" in self.runs[0] else "planner"
-        self.scenarios = list(OrderedDict.fromkeys(r["scenario"] for r in self.runs))
-        self.variants = list(OrderedDict.fromkeys(r[self.variant_key] for r in self.runs))
-        self.labels = read_labels(directory)
+        super().__init__(directory, "make_report")
         self.tiers = {}
         if "tier" in self.runs[0]:
             for r in self.runs:
                 self.tiers[r["scenario"]] = r["tier"]
-
-    def label(self, kind, ident):
-        return self.labels.get((kind, ident), ident)
 
     # ---- tables -----------------------------------------------------------------------------
     def summary(self):
@@ -116,8 +107,8 @@ class Report:
                 elif kind == "count":
                     row[prefix] = int(float(r.get(prefix) or 0))
                 else:
-                    row[prefix] = None if number(r.get(prefix + "_mean")) is None else round(
-                        number(r.get(prefix + "_mean")), digits)
+                    v = number(r.get(prefix + "_mean"))
+                    row[prefix] = None if v is None else round(v, digits)
             out.append(row)
         return out
 
@@ -263,10 +254,11 @@ def build(report):
     summary = report.summary()
     compare = report.compare()
     figures, skipped = report.figures()
-    colors = planner_colors(report.runs, report.variant_key, report.variants)
+    colors = report.colors
     index = {"scenarios": [], "variants": [{"id": v, "label": report.label("variant", v),
                                             "color": colors[v]} for v in report.variants],
              "runs": {}, "summary": summary, "compare": compare,
+             "summary_columns": [[prefix, header, digits] for prefix, header, _, digits in SUMMARY_COLUMNS],
              "figures_skipped": skipped, "title": os.path.basename(os.path.abspath(report.dir))}
     blocks = []
     for si, scenario in enumerate(report.scenarios):

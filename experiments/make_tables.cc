@@ -3,7 +3,6 @@
 // alone (experiments/tables.h), so merged or resumed results give the same tables, and the paper
 // tables paper_table.tex (two-column table*) and paper_table_compact.tex (one column) with the
 // config's `tables` section (experiments/paper_tables.h), --columns / --ci overriding it.
-#include <algorithm>
 #include <iostream>
 #include <optional>
 #include <string>
@@ -17,7 +16,7 @@ int main(int argc, char** argv) {
   CLI::App app{"merge-bench: re-make the result tables of a results folder from its runs.csv"};
   std::vector<std::string> dirs;
   std::string reference;
-  std::string columns;
+  std::vector<std::string> columns;
   bool ci = false, no_ci = false;
   app.add_option("results_dirs", dirs, "results folders (holding runs.csv)")
       ->required()
@@ -26,22 +25,17 @@ int main(int argc, char** argv) {
                  "compare.md reference variant (default: manifest.yaml's, else the first)");
   app.add_option("--columns", columns,
                  "paper table columns, comma-separated (default: the config's tables.columns, "
-                 "else success,at_fault,merge_time,min_ttc,plan_p95)");
+                 "else success,at_fault,merge_time,min_ttc,plan_p95)")
+      ->delimiter(',');
   auto* ci_flag = app.add_flag("--ci", ci, "95 % intervals in the paper tables (default: the config's)");
   app.add_flag("--no-ci", no_ci, "means only in the paper tables")->excludes(ci_flag);
   CLI11_PARSE(app, argc, argv);
-  std::vector<std::string> column_list;
-  for (std::size_t start = 0; !columns.empty() && start <= columns.size();) {
-    const std::size_t comma = std::min(columns.find(',', start), columns.size());
-    if (comma > start) column_list.push_back(columns.substr(start, comma - start));
-    start = comma + 1;
-  }
   std::optional<bool> paper_ci;
   if (ci) paper_ci = true;
   if (no_ci) paper_ci = false;
   for (const std::string& dir : dirs) {
     try {
-      const std::string used = merge::MakeTables(dir, reference, column_list, paper_ci);
+      const std::string used = merge::MakeTables(dir, reference, columns, paper_ci);
       std::cout << dir << ": summary.md/.csv/.tex, compare.md/.csv/.tex (reference " << used
                 << "), paper_table.tex, paper_table_compact.tex, labels.csv\n";
     } catch (const std::exception& error) {

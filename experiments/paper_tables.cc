@@ -50,10 +50,8 @@ const PaperColumn& ColumnNamed(const std::string& name) {
   for (const PaperColumn& c : Columns()) {
     if (name == c.name) return c;
   }
-  std::string known;
-  for (const std::string& n : PaperColumnNames()) known += (known.empty() ? "" : ", ") + n;
   throw std::invalid_argument(fmt::format("unknown paper table column '{}' (known: {})", name,
-                                          known));
+                                          PaperColumnList()));
 }
 
 std::vector<const PaperColumn*> Chosen(const PaperTableOptions& options) {
@@ -61,8 +59,6 @@ std::vector<const PaperColumn*> Chosen(const PaperTableOptions& options) {
   for (const std::string& name : options.columns) out.push_back(&ColumnNamed(name));
   return out;
 }
-
-std::string Escape(const std::string& text) { return LatexEscape(text); }
 
 using Cell = std::optional<MetricSummary>;
 
@@ -158,7 +154,7 @@ void PlannerRows(std::ostringstream& tex, const std::vector<SummaryRow>& rows, s
                  const PaperTableOptions& options, const std::string& first_cell,
                  const std::string& pad) {
   const SummaryRow& r = rows[i];
-  tex << first_cell << " & " << Escape(LabelOf(r.variant, options.labels));
+  tex << first_cell << " & " << LatexEscape(LabelOf(r.variant, options.labels));
   for (const PaperColumn* c : columns) {
     const Cell& m = Find(r, *c);
     const std::string text = Text(Shown(m), m, *c);
@@ -180,6 +176,12 @@ const std::vector<std::string>& PaperColumnNames() {
     return names;
   }();
   return kNames;
+}
+
+std::string PaperColumnList() {
+  std::string list;
+  for (const std::string& n : PaperColumnNames()) list += (list.empty() ? "" : ", ") + n;
+  return list;
 }
 
 bool IsPaperColumn(const std::string& name) {
@@ -215,7 +217,7 @@ std::string PaperTableTex(const std::vector<SummaryRow>& rows, const PaperTableO
     if (b > 0) tex << "\\midrule\n";
     for (std::size_t i = begin; i < end; ++i) {
       PlannerRows(tex, rows, begin, end, i, columns, options,
-                  i == begin ? Escape(LabelOf(rows[i].scenario, options.labels)) : "", "");
+                  i == begin ? LatexEscape(LabelOf(rows[i].scenario, options.labels)) : "", "");
     }
   }
   tex << "\\bottomrule\n\\end{tabular}}\n";
@@ -237,7 +239,7 @@ std::string CompactPaperTableTex(const std::vector<SummaryRow>& rows,
   for (std::size_t b = 0; b < blocks.size(); ++b) {
     const auto [begin, end] = blocks[b];
     tex << "\\midrule\n\\multicolumn{" << 2 + columns.size() << "}{@{}l}{\\emph{"
-        << Escape(LabelOf(rows[begin].scenario, options.labels)) << "}} \\\\\n";
+        << LatexEscape(LabelOf(rows[begin].scenario, options.labels)) << "}} \\\\\n";
     for (std::size_t i = begin; i < end; ++i) {
       PlannerRows(tex, rows, begin, end, i, columns, options, "\\hspace{0.6em}", "");
     }

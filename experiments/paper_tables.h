@@ -41,6 +41,8 @@ struct PaperTableOptions {
 const std::vector<std::string>& PaperColumnNames();
 /// Whether `name` is a paper column.
 bool IsPaperColumn(const std::string& name);
+/// PaperColumnNames() joined by ", " (for messages).
+std::string PaperColumnList();
 
 /// The label of a scenario or variant id (see PaperTableOptions::labels).
 std::string LabelOf(const std::string& id, const std::map<std::string, std::string>& labels);

@@ -30,7 +30,7 @@ import argparse
 import math
 import os
 import sys
-from collections import OrderedDict, defaultdict
+from collections import defaultdict
 
 import matplotlib
 
@@ -41,7 +41,7 @@ from matplotlib.collections import PolyCollection  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
 
-from results_common import planner_colors, read_csv, read_labels, trace_stem  # noqa: E402
+from results_common import ResultsFolder, read_csv, trace_stem  # noqa: E402
 
 TTC_CAP_S = 5.0  # the metrics' TTC horizon (metrics/run_metrics.h MetricsSettings)
 EGO_COLOR = "tab:blue"
@@ -104,21 +104,9 @@ def at_times(t, times, tolerance):
     return out
 
 
-class Results:
+class Results(ResultsFolder):
     def __init__(self, directory):
-        self.dir = directory
-        self.runs = read_csv(os.path.join(directory, "runs.csv"))
-        if not self.runs:
-            raise SystemExit(f"plot_results: {directory}/runs.csv has no runs")
-        key = "variant" if "variant" in self.runs[0] else "planner"
-        self.variant_key = key
-        self.scenarios = list(OrderedDict.fromkeys(r["scenario"] for r in self.runs))
-        self.variants = list(OrderedDict.fromkeys(r[key] for r in self.runs))
-        self.labels = read_labels(directory)
-        self.colors = planner_colors(self.runs, key, self.variants)
-
-    def label(self, kind, ident):
-        return self.labels.get((kind, ident), ident)
+        super().__init__(directory, "plot_results")
 
     def rows(self, scenario=None, variant=None):
         return [r for r in self.runs

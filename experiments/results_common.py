@@ -4,6 +4,7 @@ trace file names, the planners' colours and the readable names of labels.csv."""
 import csv
 import os
 import re
+from collections import OrderedDict
 
 # Okabe-Ito colours (distinguishable with colour-vision deficiencies), without the red and cyan
 # that mark other vehicles and the recorded human; the human reference planner is black.
@@ -42,3 +43,23 @@ def read_labels(directory):
     if not os.path.exists(path):
         return {}
     return {(r["kind"], r["id"]): r["label"] for r in read_csv(path)}
+
+
+class ResultsFolder:
+    """A results folder's runs.csv: its scenarios and planner variants in first-appearance order,
+    their colours and labels. `tool` names the program in the error for an empty runs.csv."""
+
+    def __init__(self, directory, tool):
+        self.dir = directory
+        self.runs = read_csv(os.path.join(directory, "runs.csv"))
+        if not self.runs:
+            raise SystemExit(f"{tool}: {directory}/runs.csv has no runs")
+        self.variant_key = "variant" if "variant" in self.runs[0] else "planner"
+        self.scenarios = list(OrderedDict.fromkeys(r["scenario"] for r in self.runs))
+        self.variants = list(OrderedDict.fromkeys(r[self.variant_key] for r in self.runs))
+        self.labels = read_labels(directory)
+        self.colors = planner_colors(self.runs, self.variant_key, self.variants)
+
+    def label(self, kind, ident):
+        """The readable name of a scenario or variant id (labels.csv), else the id."""
+        return self.labels.get((kind, ident), ident)

@@ -563,9 +563,8 @@ std::string MakeTables(const std::filesystem::path& results_dir, const std::stri
   if (paper_ci) paper.ci = *paper_ci;
   for (const std::string& column : paper.columns) {
     if (!IsPaperColumn(column)) {
-      std::string known;
-      for (const std::string& n : PaperColumnNames()) known += (known.empty() ? "" : ", ") + n;
-      throw std::runtime_error("unknown paper table column '" + column + "' (known: " + known + ")");
+      throw std::runtime_error("unknown paper table column '" + column + "' (known: " +
+                               PaperColumnList() + ")");
     }
   }
   TablesOptions options;

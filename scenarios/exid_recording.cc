@@ -516,22 +516,22 @@ void TrackColumns::AppendRow(const TrackRow& r) {
   odr_lane_id.push_back(r.odr_lane_id);
 }
 
+std::array<std::size_t, 38> TrackColumns::ColumnSizes() const {
+  return {track_id.size(), frame.size(), track_lifetime.size(), x_center.size(),
+          y_center.size(), heading.size(), width.size(), length.size(), x_velocity.size(),
+          y_velocity.size(), x_acceleration.size(), y_acceleration.size(), lon_velocity.size(),
+          lat_velocity.size(), lon_acceleration.size(), lat_acceleration.size(),
+          traveled_distance.size(), lat_lane_center_offset.size(), lane_width.size(),
+          lanelet_id.size(), lane_change.size(), lon_lanelet_pos.size(), lanelet_length.size(),
+          lead_dhw.size(), lead_dv.size(), lead_thw.size(), lead_ttc.size(), lead_id.size(),
+          rear_id.size(), left_lead_id.size(), left_rear_id.size(), left_alongside_id.size(),
+          right_lead_id.size(), right_rear_id.size(), right_alongside_id.size(),
+          odr_road_id.size(), odr_section_no.size(), odr_lane_id.size()};
+}
+
 bool TrackColumns::Complete() const {
-  const std::size_t n = size();
-  for (std::size_t s :
-       {track_lifetime.size(), x_center.size(), y_center.size(), heading.size(), width.size(),
-        length.size(), x_velocity.size(), y_velocity.size(), x_acceleration.size(),
-        y_acceleration.size(), lon_velocity.size(), lat_velocity.size(), lon_acceleration.size(),
-        lat_acceleration.size(), traveled_distance.size(), lat_lane_center_offset.size(),
-        lane_width.size(), lanelet_id.size(), lane_change.size(), lon_lanelet_pos.size(),
-        lanelet_length.size(), lead_dhw.size(), lead_dv.size(), lead_thw.size(), lead_ttc.size(),
-        lead_id.size(), rear_id.size(), left_lead_id.size(), left_rear_id.size(),
-        left_alongside_id.size(), right_lead_id.size(), right_rear_id.size(),
-        right_alongside_id.size(), odr_road_id.size(), odr_section_no.size(),
-        odr_lane_id.size()}) {
-    if (s != n) return false;
-  }
-  return true;
+  const auto sizes = ColumnSizes();
+  return std::all_of(sizes.begin(), sizes.end(), [n = size()](std::size_t s) { return s == n; });
 }
 
 // Absent columns (ReadOptions) keep TrackRow's defaults.
@@ -603,20 +603,7 @@ Recording::Recording(RecordingMeta meta, std::vector<TrackMeta> tracks, TrackCol
   if (rows_.track_id.size() != n) {
     fail(fmt::format("columns of unequal length ({} track ids vs {} frames)", rows_.track_id.size(), n));
   }
-  const std::array<std::size_t, 39> sizes = {
-      rows_.track_id.size(), rows_.frame.size(), rows_.track_lifetime.size(),
-      rows_.x_center.size(), rows_.y_center.size(), rows_.heading.size(), rows_.width.size(),
-      rows_.length.size(), rows_.x_velocity.size(), rows_.y_velocity.size(),
-      rows_.x_acceleration.size(), rows_.y_acceleration.size(), rows_.lon_velocity.size(),
-      rows_.lat_velocity.size(), rows_.lon_acceleration.size(), rows_.lat_acceleration.size(),
-      rows_.traveled_distance.size(), rows_.lat_lane_center_offset.size(),
-      rows_.lane_width.size(), rows_.lanelet_id.size(), rows_.lane_change.size(),
-      rows_.lon_lanelet_pos.size(), rows_.lanelet_length.size(), rows_.lead_dhw.size(),
-      rows_.lead_dv.size(), rows_.lead_thw.size(), rows_.lead_ttc.size(), rows_.lead_id.size(),
-      rows_.rear_id.size(), rows_.left_lead_id.size(), rows_.left_rear_id.size(),
-      rows_.left_alongside_id.size(), rows_.right_lead_id.size(), rows_.right_rear_id.size(),
-      rows_.right_alongside_id.size(), rows_.odr_road_id.size(), rows_.odr_section_no.size(),
-      rows_.odr_lane_id.size(), n};
+  const auto sizes = rows_.ColumnSizes();
   for (std::size_t s : sizes) {
     if (s != n && s != 0) fail(fmt::format("columns of unequal length ({} vs {} rows)", s, n));
   }

@@ -30,6 +30,7 @@
 // Loading is one pass over the memory-mapped file (std::from_chars, no allocation per cell): one
 // million rows (200 MB) load in about 2 s of CPU time (benchmarks/recording_benchmark.cc).
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
@@ -188,6 +189,8 @@ struct TrackColumns {
   /// Whether every column has one entry per row. A column may be empty (absent) when it was not
   /// read (ReadOptions::columns); Row() gives TrackRow's defaults for it.
   bool Complete() const;
+  /// The entry count of every member column, in declaration order (trackId and frame first).
+  std::array<std::size_t, 38> ColumnSizes() const;
   void Reserve(std::size_t rows);
   void AppendRow(const TrackRow& row);
   TrackRow Row(std::size_t row) const;

@@ -227,9 +227,7 @@ class RecordingMiner {
     int accel_entry_frame = lc_frame;
     double hint = std::numeric_limits<double>::quiet_NaN();
     for (std::size_t r = range.begin; r < lc_row; ++r) {
-      bool on_merge_lane = false;
-      for (std::int64_t id : rows_.Lanelets(r)) on_merge_lane |= map_.LaneOf(id) == merge_lane;
-      if (!on_merge_lane) continue;
+      if (!OverlapsLane(r, merge_lane)) continue;
       const LanePoint point = merge.ProjectNear(rows_.Centre(r), hint);
       hint = point.p;
       if (point.p >= zone.zone_begin) {
@@ -343,6 +341,13 @@ class RecordingMiner {
     return std::nullopt;
   }
 
+  // Whether row r's vehicle overlaps a lanelet of `lane`.
+  bool OverlapsLane(std::size_t r, int lane) const {
+    const auto ids = rows_.Lanelets(r);
+    return std::any_of(ids.begin(), ids.end(),
+                       [&](std::int64_t id) { return map_.LaneOf(id) == lane; });
+  }
+
   // Every other vehicle on `lane` at `frame` (by the lanelets it overlaps), with its position.
   std::vector<LanePosition> OnLane(int frame, int lane, int except_track) const {
     std::vector<LanePosition> out;
@@ -350,9 +355,7 @@ class RecordingMiner {
     const TrackColumns& rows = recording_.rows();
     for (std::uint32_t r : recording_.RowsAtFrame(frame)) {
       if (rows.track_id[r] == except_track) continue;
-      bool on_lane = false;
-      for (std::int64_t id : rows_.Lanelets(r)) on_lane |= map_.LaneOf(id) == lane;
-      if (!on_lane) continue;
+      if (!OverlapsLane(r, lane)) continue;
       out.push_back({recording_.TrackIndex(rows.track_id[r]), target.Project(rows_.Centre(r)).p,
                      rows_.Speed(r)});
     }

@@ -5,8 +5,6 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 #include <string>
 
 #include "experiments/experiment_config.h"
@@ -24,12 +22,7 @@ fs::path MineMergesTool() {
          "mine_merges";
 }
 
-std::string ReadText(const fs::path& path) {
-  std::ifstream file(path);
-  std::stringstream text;
-  text << file.rdbuf();
-  return text.str();
-}
+using testing::ReadText;
 
 TEST(ExidMergesConfigTest, MinedShippedDatasetRunsThroughTheConfig) {
   const fs::path root = fs::path(::testing::TempDir()) / "exid_merges_config_test";
