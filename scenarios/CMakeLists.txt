@@ -1,6 +1,8 @@
 # merge::scenarios — lanelet2 map reader, ExiD recording reader, scenario definitions, simulator.
+# synthetic/: the synthetic ExiD generator (location, traffic, paper scenarios, drone writer).
 # mining/: the merge miner (every on-ramp merge of a dataset as a scenario) and scenario indexes.
 file(GLOB MERGE_SCENARIOS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc
+     ${CMAKE_CURRENT_SOURCE_DIR}/synthetic/*.cc
      ${CMAKE_CURRENT_SOURCE_DIR}/mining/*.cc)
 add_library(merge_scenarios ${MERGE_SCENARIOS_SOURCES})
 add_library(merge::scenarios ALIAS merge_scenarios)

@@ -10,7 +10,7 @@
 
 #include "models/collision.h"
 #include "models/vehicle_models.h"
-#include "scenarios/synthetic_exid.h"
+#include "scenarios/synthetic/sampling.h"
 
 namespace merge {
 namespace {

@@ -44,7 +44,7 @@
 //     towards it plus the obstacle); elsewhere an optional keep-right bias. A driver next to an
 //     on-ramp counts a vehicle on the ramp ahead of it as a leader it will soon have
 //     (`anticipate_mergers`): the incentive to make room by moving left (the idea of the
-//     synthetic generator's traffic, scenarios/synthetic_exid.cc). Decisions are taken one
+//     synthetic generator's traffic, scenarios/synthetic/traffic_core.cc). Decisions are taken one
 //     vehicle after the other, each new manoeuvre visible to the next decision. A manoeuvre's
 //     lateral profile is the minimum-jerk quintic from the current lateral offset and speed to the
 //     target lane's centre (zero lateral speed and acceleration at the end) over the driver's
@@ -95,7 +95,7 @@ std::optional<TrafficMode> ParseTrafficMode(std::string_view text);
 const std::vector<yaml::EnumName<TrafficMode>>& TrafficModeNames();
 
 /// A normal distribution clamped to [min, max] (a draw outside is moved onto the bound). Sampled
-/// portably (Box-Muller on the generator's bits, scenarios/synthetic_exid.h), so the same seed
+/// portably (Box-Muller on the generator's bits, scenarios/synthetic/sampling.h), so the same seed
 /// gives the same drivers with every standard library.
 struct ClampedNormalDistribution {
   double mean = 0.0;

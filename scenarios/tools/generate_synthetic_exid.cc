@@ -17,7 +17,7 @@
 #include <filesystem>
 #include <fstream>
 
-#include "scenarios/synthetic_exid.h"
+#include "scenarios/synthetic/paper_scenarios.h"
 
 namespace fs = std::filesystem;
 namespace syn = merge::synthetic;

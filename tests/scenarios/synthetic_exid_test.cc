@@ -1,6 +1,7 @@
 // Tests of the synthetic ExiD generator (scenarios/synthetic_exid.h) and round trips of the
 // committed dataset data/exid_synthetic through the map, recording and scenario readers.
-#include "scenarios/synthetic_exid.h"
+#include "scenarios/synthetic/paper_scenarios.h"
+#include "scenarios/synthetic/sampling.h"
 
 #include <gtest/gtest.h>
 
@@ -135,7 +136,7 @@ TEST(SyntheticLocationTest, OsmTextReadsBackAsTheIntendedRoad) {
     ASSERT_LT((map.node(n.id).xy - n.xy).norm(), 1e-3) << "node " << n.id;
   }
   const Road road = BuildRoad(map);
-  ASSERT_EQ(road.num_lanes(), kNumCorridors);
+  ASSERT_EQ(road.num_lanes(), 5);  // two main lanes, the ramp, two shoulders
   int ending_onramps = 0, shoulders = 0;
   for (int i = 0; i < road.num_lanes(); ++i) {
     const LaneAttributes& attributes = road.attributes(i);
@@ -212,7 +213,7 @@ TEST(SyntheticGeneration, LaneChangesHaveFourToSixSecondLateralProfiles) {
     // by one lane width, with the quintic's 10 %-90 % rise time 0.554 T.
     ASSERT_EQ(lc.track_id, generated.ego_track_id);
     const Recording& rec = generated.recording;
-    const Lane& target = Location().lanes()[static_cast<int>(Corridor::kRightMain)];
+    const Lane& target = Location().lane(Corridor::kRightMain);
     const double fps = rec.meta().frame_rate;
     const int f0 = static_cast<int>(std::lround(lc.start_time * fps));
     const int f1 = static_cast<int>(std::lround((lc.start_time + lc.duration) * fps));

@@ -1,0 +1,96 @@
+#pragma once
+// The paper scenarios' traffic (paper_scenarios.h): two-lane background flow of the traffic core,
+// "key" vehicles that the scenario's design places relative to the merger, and the scripted
+// human merger, which holds its ramp speed, accelerates as the design prescribes and changes
+// lanes at the first gap its gap-acceptance rule accepts after the design's earliest time.
+
+#include <random>
+#include <string>
+#include <vector>
+
+#include "scenarios/synthetic/paper_scenarios.h"
+#include "scenarios/synthetic/traffic_core.h"
+
+namespace merge::synthetic {
+
+
+/// A vehicle placed by the scenario design: its lane, its centre station relative to the merger
+/// when the merger reaches the acceleration lane, its speed then.
+struct KeySpec {
+  Corridor lane = Corridor::kRightMain;
+  double rel = 0.0;
+  double v = 24.0;
+  bool truck = false;
+  double v_des = 0.0;      // <= 0: v
+  double tau = 0.0;        // <= 0: drawn
+  double threshold = 1.5;  // MOBIL threshold (reluctant to leave the lane)
+  bool equilibrium = false;  // v_des from the IDM equilibrium with the key vehicle ahead
+};
+
+struct Design {
+  double merger_speed = 18.0;
+  double merger_accel = 0.5;      // after the acceleration lane starts [m/s^2]
+  double merger_speed_cap = 25.0;
+  double lc_earliest = 0.4;       // after arrival [s]
+  double lc_duration = 4.2;       // [s]
+  double crossing_min = 0.0, crossing_max = 4.0;  // boundary crossing after arrival [s]
+  double flow_left = 700.0, flow_right = 450.0;   // background [veh/h]
+  double left_speed = 33.0;
+  double truck_share = 0.3;
+  std::vector<KeySpec> keys;
+  int min_target_vehicles = 3, max_target_vehicles = 3;
+  int passing_key = -1;           // index into keys of the vehicle that must pass first
+};
+
+/// The design of each paper scenario (the numbers the recordings were generated with).
+Design DesignFor(ScenarioKind kind);
+
+class PaperTraffic : public TrafficCore {
+ public:
+  PaperTraffic(const SyntheticLocation& location, const SyntheticScenario& spec,
+               const GeneratorParams& params, std::mt19937_64& rng)
+      : TrafficCore(location, rng, params.frame_rate, spec.recording_id),
+        params_(params),
+        design_(DesignFor(spec.kind)) {
+    num_frames_ = static_cast<int>(std::llround(params_.duration * params_.frame_rate));
+  }
+
+  /// Simulates warm-up and recording; false (and *why) if the merger found no gap or did not
+  /// merge. Throws GenerationError on overlapping boxes.
+  bool Run(std::string* why);
+
+  int merger_uid() const { return merger_uid_; }
+  int arrival_frame() const { return arrival_frame_; }
+  const ScenarioSummary& summary() const { return summary_; }
+
+ private:
+  double Time(long step) const { return t0_ + static_cast<double>(step) * dt_; }
+  double CarFollowing(const Agent& a, const Snapshot& snap) const;
+  void Spawn(double t);
+  void MobilDecisions(const Snapshot& snap, double t);
+  bool MergerLogic(const Snapshot& snap, double t, std::string* why);
+  double MergerScriptAccel(const Agent& a, double t) const;
+
+  const GeneratorParams& params_;
+  Design design_;
+  int num_frames_ = 0;
+  double t0_ = 0.0;
+  // Spawning.
+  double next_arrival_[2] = {0, 0};
+  bool pending_valid_[2] = {false, false};
+  Driver pending_driver_[2];
+  bool pending_truck_[2] = {false, false};
+  double block_from_ = kInf, block_to_ = -kInf;  // right-lane background blocked
+  std::vector<double> key_spawn_time_;
+  std::vector<bool> key_spawned_;
+  std::vector<int> key_uid_;
+  double merger_spawn_time_ = 0.0, merger_spawn_s_ = 0.0;
+  bool merger_spawned_ = false;
+  int merger_uid_ = -1;
+  int arrival_frame_ = -1;
+  double arrival_time_ = kInf;
+  bool merger_lc_started_ = false;
+  ScenarioSummary summary_;
+};
+
+}  // namespace merge::synthetic

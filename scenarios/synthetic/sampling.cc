@@ -1,0 +1,37 @@
+#include "scenarios/synthetic/sampling.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace merge::synthetic {
+
+double Uniform01(std::mt19937_64& rng) {
+  return static_cast<double>(rng() >> 11) * 0x1.0p-53;
+}
+
+double Uniform(std::mt19937_64& rng, double lo, double hi) {
+  return lo + (hi - lo) * Uniform01(rng);
+}
+
+double Normal(std::mt19937_64& rng, double mean, double sd) {
+  // Box-Muller; 1 - U keeps the logarithm's argument in (0, 1].
+  const double u1 = 1.0 - Uniform01(rng);
+  const double u2 = Uniform01(rng);
+  return mean + sd * std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * kPi * u2);
+}
+
+double ClampedNormal(std::mt19937_64& rng, double mean, double sd, double lo, double hi) {
+  return std::clamp(Normal(rng, mean, sd), lo, hi);
+}
+
+double MinimumJerkBlend(double u) {
+  u = std::clamp(u, 0.0, 1.0);
+  return u * u * u * (10.0 + u * (-15.0 + 6.0 * u));
+}
+
+double MinimumJerkBlendSlope(double u) {
+  if (u <= 0.0 || u >= 1.0) return 0.0;
+  return 30.0 * u * u * (1.0 - u) * (1.0 - u);
+}
+
+}  // namespace merge::synthetic
