@@ -2,7 +2,10 @@
 // Re-makes summary.{csv,md,tex} and compare.{csv,md,tex} of each results folder from its runs.csv
 // alone (experiments/tables.h), so merged or resumed results give the same tables, and the paper
 // tables paper_table.tex (two-column table*) and paper_table_compact.tex (one column) with the
-// config's `tables` section (experiments/paper_tables.h), --columns / --ci overriding it.
+// config's `tables` section (experiments/paper_tables.h), --columns / --ci overriding it; also
+// failures.{csv,md} (the failure taxonomy) and, when runs.csv's tier / regime columns (the
+// scenarios' labels) are set, summary_by_tier.{csv,md,tex} / summary_by_regime.{csv,md,tex}.
+#include <filesystem>
 #include <iostream>
 #include <optional>
 #include <string>
@@ -36,8 +39,15 @@ int main(int argc, char** argv) {
   for (const std::string& dir : dirs) {
     try {
       const std::string used = merge::MakeTables(dir, reference, columns, paper_ci);
+      const std::filesystem::path folder(dir);
       std::cout << dir << ": summary.md/.csv/.tex, compare.md/.csv/.tex (reference " << used
-                << "), paper_table.tex, paper_table_compact.tex, labels.csv\n";
+                << "), paper_table.tex, paper_table_compact.tex, labels.csv, failures.md/.csv";
+      for (const char* stem : {"summary_by_tier", "summary_by_regime"}) {
+        if (std::filesystem::exists(folder / (std::string(stem) + ".md"))) {
+          std::cout << ", " << stem << ".md/.csv/.tex";
+        }
+      }
+      std::cout << '\n';
     } catch (const std::exception& error) {
       std::cerr << "make_tables: " << error.what() << '\n';
       return 1;

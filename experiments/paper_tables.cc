@@ -105,7 +105,7 @@ std::string IntervalText(const Cell& m, const PaperColumn& column) {
 std::vector<std::pair<std::size_t, std::size_t>> ScenarioBlocks(const std::vector<SummaryRow>& rows) {
   std::vector<std::pair<std::size_t, std::size_t>> blocks;
   for (std::size_t i = 0; i < rows.size(); ++i) {
-    if (i == 0 || rows[i].scenario != rows[i - 1].scenario) blocks.emplace_back(i, i);
+    if (i == 0 || rows[i].group != rows[i - 1].group) blocks.emplace_back(i, i);
     blocks.back().second = i + 1;
   }
   return blocks;
@@ -217,7 +217,7 @@ std::string PaperTableTex(const std::vector<SummaryRow>& rows, const PaperTableO
     if (b > 0) tex << "\\midrule\n";
     for (std::size_t i = begin; i < end; ++i) {
       PlannerRows(tex, rows, begin, end, i, columns, options,
-                  i == begin ? LatexEscape(LabelOf(rows[i].scenario, options.labels)) : "", "");
+                  i == begin ? LatexEscape(LabelOf(rows[i].group, options.labels)) : "", "");
     }
   }
   tex << "\\bottomrule\n\\end{tabular}}\n";
@@ -239,7 +239,7 @@ std::string CompactPaperTableTex(const std::vector<SummaryRow>& rows,
   for (std::size_t b = 0; b < blocks.size(); ++b) {
     const auto [begin, end] = blocks[b];
     tex << "\\midrule\n\\multicolumn{" << 2 + columns.size() << "}{@{}l}{\\emph{"
-        << LatexEscape(LabelOf(rows[begin].scenario, options.labels)) << "}} \\\\\n";
+        << LatexEscape(LabelOf(rows[begin].group, options.labels)) << "}} \\\\\n";
     for (std::size_t i = begin; i < end; ++i) {
       PlannerRows(tex, rows, begin, end, i, columns, options, "\\hspace{0.6em}", "");
     }
@@ -259,7 +259,7 @@ std::string LabelsCsv(const std::vector<SummaryRow>& rows, const PaperTableOptio
     std::replace(label.begin(), label.end(), ',', ';');  // a plain CSV, no quoting
     out += fmt::format("{},{},{}\n", kind, id, label);
   };
-  for (const SummaryRow& r : rows) add("scenario", r.scenario);
+  for (const SummaryRow& r : rows) add("scenario", r.group);
   for (const SummaryRow& r : rows) add("variant", r.variant);
   return out;
 }

@@ -106,7 +106,8 @@ int main(int argc, char** argv) {
     try {
       const std::filesystem::path folder = merge::RunExperiment(config, options);
       std::cout << "results: " << folder.string()
-                << " (runs.csv, summary.md/.csv/.tex, compare.md/.csv/.tex, manifest.yaml"
+                << " (runs.csv, summary.md/.csv/.tex, compare.md/.csv/.tex, failures.md/.csv, "
+                   "manifest.yaml"
                 << (config.write_traces ? ", traces/" : "") << ")\n\n"
                 << merge::SummaryMarkdown(merge::Summarize(merge::ReadRunsCsv(folder / "runs.csv")))
                 << '\n';

@@ -183,6 +183,9 @@ std::vector<std::string> KeyFields(const RunKey& key, const std::string& config_
           key.variant,
           key.type,
           key.scenario,
+          key.location,
+          key.regime,
+          key.tier,
           std::to_string(key.run),
           std::to_string(key.run_index),
           std::to_string(key.observation_seed),
@@ -344,6 +347,9 @@ std::vector<RunKey> EnumerateRuns(const ExperimentConfig& config, int runs, std:
         key.variant = variant.name;
         key.type = variant.entry.type;
         key.scenario = scenario.name;
+        key.location = scenario.Label("location");
+        key.regime = scenario.Label("regime");
+        key.tier = scenario.Label("tier");
         key.run = run;
         key.run_index = index++;
         key.observation_seed = ObservationSeed(seed, scenario.name, run);

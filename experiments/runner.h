@@ -5,7 +5,9 @@
 //  - runs.csv (experiments/runs_table.h): one row per run, appended as one write() of a whole
 //    record as soon as the run finishes, so a crash or kill loses at most the runs in flight and
 //    never leaves half a row; at the end the file is rewritten, sorted by run_index, atomically.
-//  - summary.{csv,md,tex}, compare.{csv,md,tex} (experiments/tables.h), manifest.yaml.
+//  - summary.{csv,md,tex}, compare.{csv,md,tex}, failures.{csv,md} and, for scenarios with tier
+//    / regime labels, summary_by_tier.{csv,md,tex} / summary_by_regime.{csv,md,tex}
+//    (experiments/tables.h), manifest.yaml.
 //  - traces/<scenario>/ with write_traces: lanes.csv (lane boundary polylines: lane, boundary
 //    left|right, x, y), others.csv (the replayed vehicles at every step), recorded_ego.csv (the
 //    replaced human vehicle), and per run <stem>_run<k>.csv (ego per step),
@@ -61,6 +63,9 @@ struct RunKey {
   std::string variant;    ///< variant name (the entry name without a sweep)
   std::string type;       ///< registry type
   std::string scenario;   ///< scenario name
+  std::string location;   ///< the scenario's labels (ScenarioSpec::Label); "" when absent
+  std::string regime;
+  std::string tier;
   int run = 0;            ///< k, 0-based
   long long run_index = 0;  ///< position in the full experiment (scenario, variant, run)
   std::uint64_t observation_seed = 0;  ///< (experiment seed, scenario, k): shared by all variants

@@ -157,9 +157,10 @@ void RunsTable::SortByRunIndex() {
 
 const std::vector<std::string>& RunKeyColumnNames() {
   static const std::vector<std::string> kNames = {
-      "planner",          "variant",      "type",
-      "scenario",         "run",          "run_index",
-      "observation_seed", "planner_seed", "traffic_seed",
+      "planner",          "variant",          "type",
+      "scenario",         "location",         "regime",
+      "tier",             "run",              "run_index",
+      "observation_seed", "planner_seed",     "traffic_seed",
       "control_period_s", "config_hash"};
   return kNames;
 }

@@ -2,6 +2,9 @@
 // runs.csv: one row per run (planner variant x scenario x run), RFC 4180 CSV (a field holding a
 // comma, quote or newline is quoted; variant names of grid sweeps hold commas). The key columns
 // come first (RunKeyColumnNames), then the metrics of metrics/run_metrics.h in their order.
+// After `scenario` come the scenario's labels location, regime and tier (ScenarioSpec::labels of
+// scenarios/scenario.h; empty when the scenario has no such label); readers look columns up by
+// name, so a runs.csv written before they existed still reads (they are then absent).
 // run_index is the run's position in the full experiment's enumeration (scenario-major, then
 // variant, then run); the canonical file is sorted by it, so a resumed, sharded or parallel
 // experiment gives the same file as a sequential one apart from timing columns.

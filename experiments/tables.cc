@@ -26,6 +26,19 @@ const std::set<std::string>& RateColumns() {
   return kRates;
 }
 
+// Rates read from the outcome, for outcomes without a boolean column: name -> outcomes counted.
+const std::vector<std::pair<std::string, std::vector<std::string>>>& OutcomeRates() {
+  static const std::vector<std::pair<std::string, std::vector<std::string>>> kRates = {
+      {"not_merged", {"not_merged"}}, {"timeout", {"planner_hang"}}};
+  return kRates;
+}
+
+bool IsRate(const std::string& metric) {
+  if (RateColumns().count(metric)) return true;
+  return std::any_of(OutcomeRates().begin(), OutcomeRates().end(),
+                     [&](const auto& rate) { return rate.first == metric; });
+}
+
 // A metric column whose defined values are not all numbers (outcome, collision_kind, traffic
 // mode, ...): counted, not averaged.
 bool IsTextColumn(const RunsTable& runs, const std::string& column) {
@@ -62,6 +75,46 @@ const std::vector<DisplayColumn>& DisplayColumns() {
       {"plan_ms_p95", "plan p95 [ms]", "Plan p95 [ms]", Better::kLower, 2},
   };
   return kColumns;
+}
+
+// The columns of summary_by_tier / summary_by_regime .md / .tex.
+const std::vector<DisplayColumn>& GroupDisplayColumns() {
+  static const std::vector<DisplayColumn> kColumns = {
+      {"success", "success", "Success", Better::kHigher, 0},
+      {"at_fault_collision", "at fault", "At fault", Better::kLower, 0},
+      {"not_merged", "not merged", "Not merged", Better::kLower, 0},
+      {"off_road", "off road", "Off road", Better::kLower, 0},
+      {"timeout", "timeout", "Timeout", Better::kLower, 0},
+      {"merge_time_s", "merge time [s]", "Merge time [s]", Better::kLower, 2},
+      {"min_ttc_s", "min TTC [s]", "Min TTC [s]", Better::kHigher, 2},
+      {"comfortable", "comfortable", "Comfortable", Better::kHigher, 0},
+  };
+  return kColumns;
+}
+
+// How a summary table is grouped and laid out.
+struct SummaryLayout {
+  std::string group_column;  // runs.csv column of the groups
+  std::string stem;          // file name without the extension
+  std::string title;         // of the .md
+  std::string md_group;      // header of the group column
+  std::string tex_group;
+  const std::vector<DisplayColumn>* columns;
+  bool pooled;               // groups of several scenarios: a scenarios column, the outcome rates
+};
+
+const SummaryLayout& ScenarioLayout() {
+  static const SummaryLayout kLayout = {"scenario", "summary", "Summary", "scenario", "Scenario",
+                                        &DisplayColumns(), false};
+  return kLayout;
+}
+
+const std::vector<SummaryLayout>& PooledLayouts() {
+  static const std::vector<SummaryLayout> kLayouts = {
+      {"tier", "summary_by_tier", "Summary by tier", "tier", "Tier", &GroupDisplayColumns(), true},
+      {"regime", "summary_by_regime", "Summary by regime", "regime", "Regime",
+       &GroupDisplayColumns(), true}};
+  return kLayouts;
 }
 
 // The metrics of compare.md, in order.
@@ -114,12 +167,35 @@ MetricSummary SummarizeValues(const std::vector<double>& values, bool is_rate,
 
 std::vector<std::string> OrderedUnique(const RunsTable& runs, const std::string& column) {
   std::vector<std::string> values;
-  for (std::size_t r = 0; r < runs.rows.size(); ++r) {
-    const std::string& value = runs.Text(r, column);
-    if (std::find(values.begin(), values.end(), value) == values.end()) values.push_back(value);
+  std::set<std::string> seen;
+  const int index = runs.Column(column);
+  for (const auto& row : runs.rows) {
+    const std::string& value = index < 0 ? std::string() : row[index];
+    if (seen.insert(value).second) values.push_back(value);
   }
   return values;
 }
+
+// The groups of `column` in table order: first appearance, tiers easy, medium, hard and then the
+// others alphabetically; the empty value (runs without the label) last.
+std::vector<std::string> GroupOrder(const RunsTable& runs, const std::string& column) {
+  std::vector<std::string> groups = OrderedUnique(runs, column);
+  if (column == "tier") {
+    static const std::vector<std::string> kTiers = {"easy", "medium", "hard"};
+    auto rank = [](const std::string& tier) {
+      const auto it = std::find(kTiers.begin(), kTiers.end(), tier);
+      return it == kTiers.end() ? kTiers.size() : static_cast<std::size_t>(it - kTiers.begin());
+    };
+    std::sort(groups.begin(), groups.end(), [&](const std::string& a, const std::string& b) {
+      return std::make_pair(rank(a), a) < std::make_pair(rank(b), b);
+    });
+  }
+  std::stable_partition(groups.begin(), groups.end(), [](const std::string& g) { return !g.empty(); });
+  return groups;
+}
+
+// The group as a table shows it.
+std::string GroupText(const std::string& group) { return group.empty() ? "(none)" : group; }
 
 // The variant label of a row (runs.csv of issue 3 had no variant column: the planner then).
 const std::string& VariantOf(const RunsTable& runs, std::size_t row) {
@@ -159,16 +235,16 @@ std::string MarkdownEscape(const std::string& text) {
   return out;
 }
 
-// Per scenario and display column: whether row i holds a best value (ties included; nothing is
-// best when all defined values tie or fewer than two rows have one).
-std::vector<std::vector<bool>> BestCells(const std::vector<SummaryRow>& rows) {
-  const auto& columns = DisplayColumns();
+// Per group (scenario, tier, regime) and display column: whether row i holds a best value (ties
+// included; nothing is best when all defined values tie or fewer than two rows have one).
+std::vector<std::vector<bool>> BestCells(const std::vector<SummaryRow>& rows,
+                                         const std::vector<DisplayColumn>& columns) {
   std::vector<std::vector<bool>> best(rows.size(), std::vector<bool>(columns.size(), false));
   for (std::size_t c = 0; c < columns.size(); ++c) {
     for (std::size_t i = 0; i < rows.size(); ++i) {
-      if (i > 0 && rows[i].scenario == rows[i - 1].scenario) continue;
+      if (i > 0 && rows[i].group == rows[i - 1].group) continue;
       std::vector<std::size_t> block;
-      for (std::size_t j = i; j < rows.size() && rows[j].scenario == rows[i].scenario; ++j) block.push_back(j);
+      for (std::size_t j = i; j < rows.size() && rows[j].group == rows[i].group; ++j) block.push_back(j);
       std::vector<double> values;
       for (const std::size_t j : block) {
         const auto it = rows[j].metrics.find(columns[c].metric);
@@ -185,7 +261,7 @@ std::vector<std::vector<bool>> BestCells(const std::vector<SummaryRow>& rows) {
       }
       if (defined < 2) continue;
       // Compare at the printed precision, so equal-looking cells are treated as ties.
-      const double scale = columns[c].digits == 0 && RateColumns().count(columns[c].metric) ? 100.0 : 1.0;
+      const double scale = columns[c].digits == 0 && IsRate(columns[c].metric) ? 100.0 : 1.0;
       const std::string best_text = Fixed(best_value * scale, columns[c].digits);
       int winners = 0;
       for (std::size_t k = 0; k < block.size(); ++k) {
@@ -259,9 +335,34 @@ std::string MetricLabel(const std::string& metric) {
   return metric;
 }
 
+// The Markdown table of `rows` in `layout`.
+std::string GroupMarkdown(const std::vector<SummaryRow>& rows, const SummaryLayout& layout) {
+  const auto& columns = *layout.columns;
+  const std::vector<std::vector<bool>> best = BestCells(rows, columns);
+  std::ostringstream out;
+  out << "| " << layout.md_group << " | planner | period [s] |" << (layout.pooled ? " scenarios |" : "")
+      << " runs |";
+  for (const DisplayColumn& c : columns) out << ' ' << c.md_label << " |";
+  out << "\n|---|---|---|---|" << (layout.pooled ? "---|" : "");
+  for (std::size_t c = 0; c < columns.size(); ++c) out << "---|";
+  out << '\n';
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    const SummaryRow& r = rows[i];
+    out << "| " << MarkdownEscape(layout.pooled ? GroupText(r.group) : r.group) << " | "
+        << MarkdownEscape(r.variant) << " | " << PeriodText(r.control_period_s) << " |";
+    if (layout.pooled) out << ' ' << r.scenarios << " |";
+    out << ' ' << r.runs << " |";
+    for (std::size_t c = 0; c < columns.size(); ++c) {
+      out << ' ' << MarkdownCell(MetricOf(r, columns[c].metric), columns[c].digits, best[i][c]) << " |";
+    }
+    out << '\n';
+  }
+  return out.str();
+}
+
 void WriteSummaryFiles(const std::vector<SummaryRow>& rows, const TablesOptions& options,
-                       const std::filesystem::path& out_dir) {
-  // summary.csv: every metric.
+                       const std::filesystem::path& out_dir, const SummaryLayout& layout) {
+  // .csv: every metric (pooled tables also the outcome rates).
   std::vector<std::string> metric_columns;
   std::set<std::string> outcome_set;
   for (const SummaryRow& row : rows) {
@@ -274,6 +375,9 @@ void WriteSummaryFiles(const std::vector<SummaryRow>& rows, const TablesOptions&
   for (const std::string& o : outcome_set) {
     if (std::find(outcomes.begin(), outcomes.end(), o) == outcomes.end()) outcomes.push_back(o);
   }
+  if (layout.pooled) {
+    for (const auto& [name, counted] : OutcomeRates()) metric_columns.push_back(name);
+  }
   for (const std::string& name : MetricsColumnNames()) {
     for (const SummaryRow& row : rows) {
       if (row.metrics.count(name)) {
@@ -282,10 +386,13 @@ void WriteSummaryFiles(const std::vector<SummaryRow>& rows, const TablesOptions&
       }
     }
   }
-  std::vector<std::string> header = {"scenario", "variant", "planner", "type", "control_period_s", "runs"};
+  std::vector<std::string> header = {layout.group_column, "variant", "planner", "type",
+                                     "control_period_s"};
+  if (layout.pooled) header.push_back("scenarios");
+  header.push_back("runs");
   for (const std::string& o : outcomes) header.push_back("outcome_" + o);
   for (const std::string& m : metric_columns) {
-    if (RateColumns().count(m)) {
+    if (IsRate(m)) {
       for (const char* s : {"_rate", "_ci_low", "_ci_high"}) header.push_back(m + s);
     } else {
       for (const char* s : {"_n", "_mean", "_sd", "_ci_low", "_ci_high"}) header.push_back(m + s);
@@ -293,15 +400,17 @@ void WriteSummaryFiles(const std::vector<SummaryRow>& rows, const TablesOptions&
   }
   std::string csv = CsvLine(header);
   for (const SummaryRow& row : rows) {
-    std::vector<std::string> fields = {row.scenario, row.variant, row.planner, row.type,
-                                       CsvNumber(row.control_period_s), std::to_string(row.runs)};
+    std::vector<std::string> fields = {row.group, row.variant, row.planner, row.type,
+                                       CsvNumber(row.control_period_s)};
+    if (layout.pooled) fields.push_back(std::to_string(row.scenarios));
+    fields.push_back(std::to_string(row.runs));
     for (const std::string& o : outcomes) {
       const auto it = row.outcomes.find(o);
       fields.push_back(std::to_string(it == row.outcomes.end() ? 0 : it->second));
     }
     for (const std::string& m : metric_columns) {
       const MetricSummary& s = MetricOf(row, m);
-      if (RateColumns().count(m)) {
+      if (IsRate(m)) {
         fields.push_back(CsvNumber(s.n ? s.mean : NAN));
       } else {
         fields.push_back(std::to_string(s.n));
@@ -313,47 +422,70 @@ void WriteSummaryFiles(const std::vector<SummaryRow>& rows, const TablesOptions&
     }
     csv += CsvLine(fields);
   }
-  WriteFileAtomically(out_dir / "summary.csv", csv);
+  WriteFileAtomically(out_dir / (layout.stem + ".csv"), csv);
 
   {
     std::ostringstream md;
-    md << "# Summary\n\n"
-       << "Per scenario and planner variant over its runs: rates with 95 % Wilson intervals, numbers "
-          "as mean ± sd [95 % bootstrap CI of the mean] over the runs where they are defined (merge "
-          "time: runs that merged; min TTC censored at "
-       << Fixed(options.ttc_cap_s, 1)
-       << " s, the TTC horizon; plan p95: each run's 95th percentile of its planning times). Best "
-          "per scenario and column in bold (not marked when all rows tie).\n\n"
-       << SummaryMarkdown(rows);
-    WriteFileAtomically(out_dir / "summary.md", md.str());
+    md << "# " << layout.title << "\n\n";
+    if (layout.pooled) {
+      md << "Per " << layout.md_group << " (the scenarios' `" << layout.group_column
+         << "` label; (none): runs of scenarios without one) and planner variant, pooled over all "
+            "runs of the "
+         << layout.md_group
+         << "'s scenarios: rates with 95 % Wilson intervals, numbers as mean ± sd [95 % bootstrap "
+            "CI of the mean] over the runs where they are defined (merge time: runs that merged; "
+            "min TTC censored at "
+         << Fixed(options.ttc_cap_s, 1)
+         << " s, the TTC horizon). Not merged: outcome not_merged; timeout: outcome planner_hang "
+            "(run_experiment --isolate killed the run at its wall-clock limit, --run-timeout); "
+            "comfortable: every comfort quantity within nuPlan's bounds. Best per "
+         << layout.md_group << " and column in bold (not marked when all rows tie).\n\n";
+    } else {
+      md << "Per scenario and planner variant over its runs: rates with 95 % Wilson intervals, "
+            "numbers as mean ± sd [95 % bootstrap CI of the mean] over the runs where they are "
+            "defined (merge time: runs that merged; min TTC censored at "
+         << Fixed(options.ttc_cap_s, 1)
+         << " s, the TTC horizon; plan p95: each run's 95th percentile of its planning times). "
+            "Best per scenario and column in bold (not marked when all rows tie).\n\n";
+    }
+    md << GroupMarkdown(rows, layout);
+    WriteFileAtomically(out_dir / (layout.stem + ".md"), md.str());
   }
 
   {
-    const auto& columns = DisplayColumns();
-    const std::vector<std::vector<bool>> best = BestCells(rows);
+    const auto& columns = *layout.columns;
+    const std::vector<std::vector<bool>> best = BestCells(rows, columns);
     std::ostringstream tex;
-    tex << "% Generated by merge-bench (make_tables) from runs.csv; needs \\usepackage{booktabs}.\n"
-        << "% Rates: 95 % Wilson intervals; numbers: mean $\\pm$ sd and a 95 % bootstrap CI of the\n"
+    tex << "% Generated by merge-bench (make_tables) from runs.csv; needs \\usepackage{booktabs}.\n";
+    if (layout.pooled) {
+      tex << "% Per " << layout.md_group << " and planner, pooled over the runs of the "
+          << layout.md_group << "'s scenarios.\n";
+    }
+    tex << "% Rates: 95 % Wilson intervals; numbers: mean $\\pm$ sd and a 95 % bootstrap CI of the\n"
         << "% mean; min TTC censored at " << Fixed(options.ttc_cap_s, 1)
-        << " s; best per scenario and column in bold.\n";
-    tex << "\\begin{tabular}{ll" << std::string(2 + columns.size(), 'r') << "}\n\\toprule\n";
-    tex << "Scenario & Planner & Period [s] & Runs";
+        << " s; best per " << layout.md_group << " and column in bold.\n";
+    tex << "\\begin{tabular}{ll" << std::string((layout.pooled ? 3 : 2) + columns.size(), 'r')
+        << "}\n\\toprule\n";
+    tex << layout.tex_group << " & Planner & Period [s] & " << (layout.pooled ? "Scenarios & " : "")
+        << "Runs";
     for (const DisplayColumn& c : columns) tex << " & " << c.tex_label;
     tex << " \\\\\n\\midrule\n";
     for (std::size_t i = 0; i < rows.size(); ++i) {
       const SummaryRow& r = rows[i];
-      const bool first = i == 0 || rows[i - 1].scenario != r.scenario;
+      const bool first = i == 0 || rows[i - 1].group != r.group;
       if (first && i > 0) tex << "\\midrule\n";
-      tex << (first ? LatexEscape(r.scenario) : std::string()) << " & " << LatexEscape(r.variant)
-          << " & " << (std::isnan(r.control_period_s) ? std::string("--") : Fixed(r.control_period_s, 2))
-          << " & " << r.runs;
+      tex << (first ? LatexEscape(layout.pooled ? GroupText(r.group) : r.group) : std::string())
+          << " & " << LatexEscape(r.variant) << " & "
+          << (std::isnan(r.control_period_s) ? std::string("--") : Fixed(r.control_period_s, 2));
+      if (layout.pooled) tex << " & " << r.scenarios;
+      tex << " & " << r.runs;
       for (std::size_t c = 0; c < columns.size(); ++c) {
         tex << " & " << TexCell(MetricOf(r, columns[c].metric), columns[c].digits, best[i][c]);
       }
       tex << " \\\\\n";
     }
     tex << "\\bottomrule\n\\end{tabular}\n";
-    WriteFileAtomically(out_dir / "summary.tex", tex.str());
+    WriteFileAtomically(out_dir / (layout.stem + ".tex"), tex.str());
   }
 }
 
@@ -421,31 +553,98 @@ void WriteCompareFiles(const std::vector<CompareRow>& rows, const std::string& r
   WriteFileAtomically(out_dir / "compare.tex", tex.str());
 }
 
+// failures.csv / failures.md (FailureTaxonomy).
+void WriteFailureFiles(const RunsTable& runs, const std::filesystem::path& out_dir) {
+  const std::vector<FailureRow> rows = FailureTaxonomy(runs);
+  std::string csv = CsvLine({"variant", "planner", "type", "runs", "failure", "count", "share",
+                             "example_scenario", "example_run", "example_run_index",
+                             "example_t_s", "example_replay"});
+  for (const FailureRow& r : rows) {
+    csv += CsvLine({r.variant, r.planner, r.type, std::to_string(r.runs), r.kind,
+                    std::to_string(r.count), CsvNumber(r.share), r.example_scenario,
+                    std::to_string(r.example_run), std::to_string(r.example_run_index),
+                    fmt::format("{:.2f}", r.example_t_s),
+                    ReplayLink(r.example_scenario, r.variant, r.example_run, r.example_t_s)});
+  }
+  WriteFileAtomically(out_dir / "failures.csv", csv);
+
+  std::ostringstream md;
+  md << "# Failure taxonomy\n\n";
+  if (rows.empty()) {
+    md << "No failed runs.\n";
+    WriteFileAtomically(out_dir / "failures.md", md.str());
+    return;
+  }
+  md << "Every run that did not succeed, per planner variant and kind; share: of the variant's "
+        "runs over all scenarios. Kinds: collision_at_fault / collision_not_at_fault (outcome "
+        "collision, by at_fault_collision) with the first collision's kind (ego_front, "
+        "lateral_ego_lane_change, rear_end_by_other, lateral_by_other); off_road; not_merged (the "
+        "scenario's time ran out before the ego reached the target lane); merged_past_lane_end "
+        "(merged after the end of the start lane); planner_error (the planner threw, returned a "
+        "non-finite control or an error); planner_crash and timeout (run_experiment --isolate: the "
+        "run's process crashed, or was killed at its wall-clock limit, outcome planner_hang). "
+        "Example: the first such run in runs.csv, opened in make_report's report.html at the "
+        "collision (collisions), the merge (merged_past_lane_end) or the end of the run (crashed "
+        "and killed runs have no trace).\n\n";
+  md << "| planner | runs | failure | count | share | example | replay |\n"
+     << "|---|---|---|---|---|---|---|\n";
+  std::set<std::string> with_failures;
+  for (const FailureRow& r : rows) {
+    with_failures.insert(r.variant);
+    md << fmt::format("| {} | {} | {} | {} | {:.1f}% | {} run {} | [t = {:.2f} s]({}) |\n",
+                      MarkdownEscape(r.variant), r.runs, r.kind, r.count, 100.0 * r.share,
+                      MarkdownEscape(r.example_scenario), r.example_run, r.example_t_s,
+                      ReplayLink(r.example_scenario, r.variant, r.example_run, r.example_t_s));
+  }
+  std::map<std::string, int> runs_of;
+  for (std::size_t r = 0; r < runs.rows.size(); ++r) ++runs_of[VariantOf(runs, r)];
+  for (const std::string& variant : Variants(runs)) {
+    if (with_failures.count(variant)) continue;
+    md << "| " << MarkdownEscape(variant) << " | " << runs_of[variant]
+       << " | no failed runs | 0 | 0.0% | | |\n";
+  }
+  WriteFileAtomically(out_dir / "failures.md", md.str());
+}
+
 }  // namespace
 
-std::vector<SummaryRow> Summarize(const RunsTable& runs, const TablesOptions& options) {
+std::vector<SummaryRow> Summarize(const RunsTable& runs, const TablesOptions& options,
+                                  const std::string& group_column) {
   std::vector<SummaryRow> summary;
   std::set<std::string> text_columns;
   for (const std::string& column : MetricsColumnNames()) {
     if (IsTextColumn(runs, column)) text_columns.insert(column);
   }
-  const std::vector<std::string> scenarios = OrderedUnique(runs, "scenario");
+  // The rows of each (group, variant), in file order.
+  const int group_index = runs.Column(group_column);
+  std::map<std::pair<std::string, std::string>, std::vector<std::size_t>> members_of;
+  for (std::size_t r = 0; r < runs.rows.size(); ++r) {
+    const std::string group = group_index < 0 ? std::string() : runs.rows[r][group_index];
+    members_of[{group, VariantOf(runs, r)}].push_back(r);
+  }
+  const std::vector<std::string> groups = GroupOrder(runs, group_column);
   const std::vector<std::string> variants = Variants(runs);
-  for (const std::string& scenario : scenarios) {
+  for (const std::string& group : groups) {
     for (const std::string& variant : variants) {
-      std::vector<std::size_t> members;
-      for (std::size_t r = 0; r < runs.rows.size(); ++r) {
-        if (runs.Text(r, "scenario") == scenario && VariantOf(runs, r) == variant) members.push_back(r);
-      }
-      if (members.empty()) continue;
+      const auto found = members_of.find({group, variant});
+      if (found == members_of.end()) continue;
+      const std::vector<std::size_t>& members = found->second;
       SummaryRow row;
-      row.scenario = scenario;
+      row.group = group;
       row.variant = variant;
       row.planner = runs.Text(members.front(), "planner");
       row.type = runs.Text(members.front(), "type");
       row.control_period_s = runs.Number(members.front(), "control_period_s");
       row.runs = static_cast<int>(members.size());
-      for (const std::size_t r : members) ++row.outcomes[runs.Text(r, "outcome")];
+      std::set<std::string> scenarios;
+      for (const std::size_t r : members) {
+        ++row.outcomes[runs.Text(r, "outcome")];
+        scenarios.insert(runs.Text(r, "scenario"));
+      }
+      row.scenarios = static_cast<int>(scenarios.size());
+      // summary.csv's intervals are seeded by (scenario, variant, metric); the pooled tables'
+      // by (column=group, variant, metric).
+      const std::string seed_key = group_column == "scenario" ? group : group_column + "=" + group;
       for (const std::string& column : MetricsColumnNames()) {
         if (text_columns.count(column)) continue;
         std::vector<double> values;
@@ -454,8 +653,16 @@ std::vector<SummaryRow> Summarize(const RunsTable& runs, const TablesOptions& op
           if (!std::isnan(v)) values.push_back(v);
         }
         row.metrics[column] = SummarizeValues(values, RateColumns().count(column) > 0,
-                                              BootstrapSeed(scenario, variant, column),
+                                              BootstrapSeed(seed_key, variant, column),
                                               options.bootstrap_resamples);
+      }
+      for (const auto& [name, counted] : OutcomeRates()) {
+        std::vector<double> values;
+        for (const std::size_t r : members) {
+          const std::string& outcome = runs.Text(r, "outcome");
+          values.push_back(std::find(counted.begin(), counted.end(), outcome) != counted.end());
+        }
+        row.metrics[name] = SummarizeValues(values, true, 0, options.bootstrap_resamples);
       }
       summary.push_back(std::move(row));
     }
@@ -520,32 +727,113 @@ std::vector<CompareRow> Compare(const RunsTable& runs, const TablesOptions& opti
   return out;
 }
 
-std::string SummaryMarkdown(const std::vector<SummaryRow>& rows) {
-  const auto& columns = DisplayColumns();
-  const std::vector<std::vector<bool>> best = BestCells(rows);
-  std::ostringstream out;
-  out << "| scenario | planner | period [s] | runs |";
-  for (const DisplayColumn& c : columns) out << ' ' << c.md_label << " |";
-  out << "\n|---|---|---|---|" ;
-  for (std::size_t c = 0; c < columns.size(); ++c) out << "---|";
-  out << '\n';
-  for (std::size_t i = 0; i < rows.size(); ++i) {
-    const SummaryRow& r = rows[i];
-    out << "| " << MarkdownEscape(r.scenario) << " | " << MarkdownEscape(r.variant) << " | "
-        << PeriodText(r.control_period_s) << " | " << r.runs << " |";
-    for (std::size_t c = 0; c < columns.size(); ++c) {
-      out << ' ' << MarkdownCell(MetricOf(r, columns[c].metric), columns[c].digits, best[i][c]) << " |";
-    }
-    out << '\n';
+std::string FailureKind(const RunsTable& runs, std::size_t row) {
+  const std::string& outcome = runs.Text(row, "outcome");
+  double success = runs.Number(row, "success");
+  if (std::isnan(success)) success = outcome == "merged" ? 1.0 : 0.0;
+  if (success > 0.5) return std::string();
+  if (outcome == "planner_hang") return "timeout";
+  if (outcome == "merged") return "merged_past_lane_end";
+  if (outcome == "collision") {
+    const std::string base =
+        runs.Number(row, "at_fault_collision") > 0.5 ? "collision_at_fault" : "collision_not_at_fault";
+    const std::string& kind = runs.Text(row, "collision_kind");
+    return kind.empty() ? base : base + ":" + kind;
   }
-  return out.str();
+  return outcome.empty() ? std::string("unknown") : outcome;
+}
+
+std::vector<FailureRow> FailureTaxonomy(const RunsTable& runs) {
+  const std::vector<std::string> variants = Variants(runs);
+  std::map<std::string, int> runs_of;                                      // variant -> runs
+  std::map<std::pair<std::string, std::string>, FailureRow> by_kind;       // (variant, kind)
+  for (std::size_t r = 0; r < runs.rows.size(); ++r) {
+    const std::string& variant = VariantOf(runs, r);
+    ++runs_of[variant];
+    const std::string kind = FailureKind(runs, r);
+    if (kind.empty()) continue;
+    FailureRow& row = by_kind[{variant, kind}];
+    if (row.count++ > 0) continue;
+    row.variant = variant;
+    row.planner = runs.Text(r, "planner");
+    row.type = runs.Text(r, "type");
+    row.kind = kind;
+    row.example_scenario = runs.Text(r, "scenario");
+    const double run = runs.Number(r, "run");
+    row.example_run = std::isfinite(run) ? static_cast<int>(std::lround(run)) : -1;
+    const double run_index = runs.Number(r, "run_index");
+    row.example_run_index = std::isfinite(run_index) ? std::llround(run_index) : -1;
+    const char* time_column = kind.rfind("collision", 0) == 0 ? "collision_t_s"
+                              : kind == "merged_past_lane_end" ? "merge_time_s"
+                                                               : "duration_s";
+    const double t = runs.Number(r, time_column);
+    row.example_t_s = std::isfinite(t) ? t : 0.0;
+  }
+  // Kinds in the order of the header comment; collision kinds and unknown kinds alphabetically.
+  static const std::vector<std::string> kOrder = {
+      "collision_at_fault", "collision_not_at_fault", "off_road",      "not_merged",
+      "merged_past_lane_end", "planner_error",        "planner_crash", "timeout"};
+  auto rank = [](const std::string& kind) {
+    const std::string base = kind.substr(0, kind.find(':'));
+    const auto it = std::find(kOrder.begin(), kOrder.end(), base);
+    return std::make_pair(static_cast<std::size_t>(it - kOrder.begin()), kind);
+  };
+  std::vector<FailureRow> out;
+  for (const std::string& variant : variants) {
+    std::vector<FailureRow> rows;
+    for (auto& [key, row] : by_kind) {
+      if (key.first != variant) continue;
+      row.runs = runs_of[variant];
+      row.share = static_cast<double>(row.count) / row.runs;
+      rows.push_back(row);
+    }
+    std::sort(rows.begin(), rows.end(),
+              [&](const FailureRow& a, const FailureRow& b) { return rank(a.kind) < rank(b.kind); });
+    out.insert(out.end(), rows.begin(), rows.end());
+  }
+  return out;
+}
+
+std::string ReplayLink(const std::string& scenario, const std::string& variant, int run,
+                       double t_s) {
+  auto encode = [](const std::string& text) {
+    std::string out;
+    for (const char c : text) {
+      const bool keep = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
+                        c == '-' || c == '_' || c == '.' || c == '~' || c == '=' || c == '+';
+      out += keep ? std::string(1, c) : fmt::format("%{:02X}", static_cast<unsigned char>(c));
+    }
+    return out;
+  };
+  return fmt::format("report.html#replay={},{},,{},{:.2f}", encode(scenario), encode(variant), run,
+                     t_s);
+}
+
+std::string SummaryMarkdown(const std::vector<SummaryRow>& rows) {
+  return GroupMarkdown(rows, ScenarioLayout());
 }
 
 void WriteTables(const RunsTable& runs, const std::filesystem::path& out_dir,
                  const TablesOptions& options, const PaperTableOptions* paper) {
   const std::vector<SummaryRow> rows = Summarize(runs, options);
   WritePaperTables(rows, out_dir, paper != nullptr ? *paper : PaperTableOptions());
-  WriteSummaryFiles(rows, options, out_dir);
+  WriteSummaryFiles(rows, options, out_dir, ScenarioLayout());
+  for (const SummaryLayout& layout : PooledLayouts()) {
+    const int column = runs.Column(layout.group_column);
+    const bool labelled =
+        column >= 0 && std::any_of(runs.rows.begin(), runs.rows.end(),
+                                   [&](const auto& row) { return !row[column].empty(); });
+    if (labelled) {
+      WriteSummaryFiles(Summarize(runs, options, layout.group_column), options, out_dir, layout);
+    } else {
+      // Tables of an earlier runs.csv would no longer match this one.
+      for (const char* extension : {".csv", ".md", ".tex"}) {
+        std::error_code ignored;
+        std::filesystem::remove(out_dir / (layout.stem + extension), ignored);
+      }
+    }
+  }
+  WriteFailureFiles(runs, out_dir);
   const std::string reference = ResolveReference(runs, options);
   bool found = false;
   for (std::size_t r = 0; r < runs.rows.size(); ++r) found = found || VariantOf(runs, r) == reference;

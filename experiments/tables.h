@@ -8,11 +8,22 @@
 //  - compare.csv / compare.md / compare.tex: for a reference variant, the paired difference
 //    (variant - reference, paired by run index k, which saw the same observation noise) per
 //    scenario and metric with a bootstrap CI of the mean difference and the Wilcoxon
-//    signed-rank p-value.
+//    signed-rank p-value;
+//  - summary_by_tier.{csv,md,tex} when some run has a tier, summary_by_regime.{csv,md,tex} when
+//    some run has a regime (runs.csv columns from the scenarios' labels, experiments/
+//    runs_table.h): as summary.*, one row per group and planner variant, pooled over all runs of
+//    the group's scenarios; tiers in the order easy, medium, hard, then others alphabetically,
+//    regimes in first-appearance order, runs without the label last as the group "";
+//  - failures.{csv,md}: the failure taxonomy (FailureTaxonomy), always.
 // Conventions: numbers are averaged over the runs where they are finite (merge time over the runs
 // that merged); min_ttc_s is censored at the TTC horizon (inf, "no conflict within the horizon",
 // counts as the horizon) so that safe runs pull the mean up instead of dropping out; planner
 // crash / hang rows count as runs (not successful) with undefined numbers.
+// Rates without a boolean column of their own come from the outcome: not_merged (outcome
+// not_merged) and timeout (outcome planner_hang: with run_experiment --isolate, the run's child
+// process was still running at the run's wall-clock limit, --run-timeout, and was killed; a
+// planning call over its budget, runs.csv's plan_timeouts, is not a timeout of the run: its
+// control is still applied).
 
 #include <filesystem>
 #include <limits>
@@ -50,17 +61,62 @@ struct MetricSummary {
 };
 
 struct SummaryRow {
-  std::string scenario;
+  std::string group;              ///< the value of the grouping column: the scenario (summary.*),
+                                  ///< the tier or the regime (summary_by_*.*)
+  int scenarios = 0;              ///< distinct scenarios pooled in the row
   std::string variant;            ///< the row label
   std::string planner, type;      ///< the entry it derives from
   double control_period_s = 0.0;  ///< NaN for the human reference
   int runs = 0;
-  std::map<std::string, MetricSummary> metrics;  ///< by runs.csv column
+  std::map<std::string, MetricSummary> metrics;  ///< by runs.csv column, and the outcome
+                                                 ///< rates not_merged and timeout
   std::map<std::string, int> outcomes;           ///< runs per outcome text
 };
 
-/// Groups `runs` by scenario and variant (each in first-appearance order).
-std::vector<SummaryRow> Summarize(const RunsTable& runs, const TablesOptions& options = {});
+/// Groups `runs` by the runs.csv column `group_column` and variant: scenarios and variants in
+/// first-appearance order, tiers and regimes as in the file comment.
+std::vector<SummaryRow> Summarize(const RunsTable& runs, const TablesOptions& options = {},
+                                  const std::string& group_column = "scenario");
+
+/// The failure kind of a runs.csv row, "" if the run succeeded (success = 1):
+///   collision_at_fault[:KIND], collision_not_at_fault[:KIND]  outcome collision, by
+///       at_fault_collision; KIND is collision_kind (ego_front, lateral_ego_lane_change,
+///       rear_end_by_other, lateral_by_other), left out when empty
+///   off_road, not_merged, planner_error, planner_crash  the outcome
+///   merged_past_lane_end  outcome merged but not a success: the lane change came after the end
+///       of the start lane (remaining_lane_m < 0)
+///   timeout  outcome planner_hang (see the file comment)
+///   any other outcome text as it is ("unknown" if empty).
+/// not_merged is not split further: runs.csv does not tell an ego that stopped from one still
+/// driving when the scenario's time ran out (both run the full duration).
+std::string FailureKind(const RunsTable& runs, std::size_t row);
+
+/// One failure kind of one planner variant (a row of failures.csv).
+struct FailureRow {
+  std::string variant, planner, type;
+  int runs = 0;                 ///< the variant's runs (all scenarios)
+  std::string kind;             ///< FailureKind
+  int count = 0;                ///< runs of this kind
+  double share = kNoValue;      ///< count / runs
+  /// The example: the first run of this kind in runs.csv (the lowest run_index).
+  std::string example_scenario;
+  int example_run = -1;         ///< k
+  long long example_run_index = -1;
+  /// The moment to look at [s]: collision_t_s for collisions, merge_time_s for
+  /// merged_past_lane_end, else duration_s (the run's end); 0 where undefined (crash, hang).
+  double example_t_s = 0.0;
+};
+
+/// Every failed run of `runs` counted by variant (first-appearance order) and kind (collisions
+/// at fault, not at fault, off_road, not_merged, merged_past_lane_end, planner_error,
+/// planner_crash, timeout, then others alphabetically). Variants without failures have no row.
+std::vector<FailureRow> FailureTaxonomy(const RunsTable& runs);
+
+/// make_report's link into the replay of one run at time t_s [s]:
+/// "report.html#replay=SCENARIO,VARIANT,,RUN,T" (BESIDE empty: the page's default second
+/// planner), SCENARIO and VARIANT percent-encoded (a comma in a sweep variant as %2C).
+std::string ReplayLink(const std::string& scenario, const std::string& variant, int run,
+                       double t_s);
 
 struct CompareRow {
   std::string scenario, variant, reference, metric;
@@ -85,7 +141,9 @@ std::string LatexEscape(const std::string& text);
 /// The Markdown summary table alone (the README shows it).
 std::string SummaryMarkdown(const std::vector<SummaryRow>& rows);
 
-/// Writes summary.{csv,md,tex} and compare.{csv,md,tex} into `out_dir`, and the paper tables
+/// Writes summary.{csv,md,tex}, compare.{csv,md,tex}, failures.{csv,md} and, where runs have
+/// tiers / regimes, summary_by_tier.{csv,md,tex} / summary_by_regime.{csv,md,tex} (removing
+/// stale ones where they have none) into `out_dir`, and the paper tables
 /// (paper_table.tex, paper_table_compact.tex, labels.csv: experiments/paper_tables.h) with
 /// `paper` (nullptr: the defaults).
 void WriteTables(const RunsTable& runs, const std::filesystem::path& out_dir,

@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 #include "scenarios/traffic_model.h"
 
@@ -17,20 +18,62 @@ namespace fs = std::filesystem;
 
 namespace {
 
+int KeyLine(const YAML::Node& key) { return key.Mark().is_null() ? 0 : key.Mark().line + 1; }
+
+// The optional `labels` mapping: scalar values kept as their text, in file order.
+std::vector<std::pair<std::string, std::string>> ReadLabels(const YAML::Node& node,
+                                                            yaml::YamlLocations* where) {
+  if (!node.IsMap()) {
+    where->Fail("labels", "a mapping of label names to values", yaml::internal::Describe(node));
+  }
+  std::vector<std::pair<std::string, std::string>> labels;
+  for (auto it = node.begin(); it != node.end(); ++it) {
+    const int line = KeyLine(it->first);
+    if (!it->first.IsScalar()) {
+      where->Record("labels.<key>", line);
+      where->Fail("labels.<key>", "a label name (a scalar key)",
+                  yaml::internal::Describe(it->first));
+    }
+    const std::string key = "labels." + it->first.Scalar();
+    where->Record(key, line);
+    if (!it->second.IsScalar()) {
+      where->Fail(key, "a scalar (text or a number)", yaml::internal::Describe(it->second));
+    }
+    const std::string name = it->first.Scalar();
+    const bool repeated = std::any_of(labels.begin(), labels.end(),
+                                      [&](const auto& label) { return label.first == name; });
+    if (repeated) where->Fail(key, "each label once", "a repeated label");
+    labels.emplace_back(name, it->second.Scalar());
+  }
+  return labels;
+}
+
 ScenarioSpec LoadScenarioDocument(YAML::Node document, const fs::path& yaml_file) {
   ScenarioSpec spec;
   yaml::YamlLocations where(yaml_file.string());
-  // The optional `traffic` override is taken out before the strict read of the other keys and
-  // validated against the default traffic settings.
+  // The optional `traffic` override and `labels` are taken out before the strict read of the
+  // other keys; the override is validated against the default traffic settings.
   if (document.IsMap()) {
+    bool traffic = false;
+    std::optional<YAML::Node> labels;
     for (auto it = document.begin(); it != document.end(); ++it) {
-      if (!it->first.IsScalar() || it->first.Scalar() != "traffic") continue;
-      const int line = it->first.Mark().is_null() ? 0 : it->first.Mark().line + 1;
-      spec.traffic = yaml::RawNode{it->second, yaml_file.string(), "traffic", line};
-      where.Record("traffic", line);
-      break;
+      if (!it->first.IsScalar()) continue;
+      const std::string& key = it->first.Scalar();
+      const int line = KeyLine(it->first);
+      if (key == "traffic" && !traffic) {
+        traffic = true;
+        spec.traffic = yaml::RawNode{it->second, yaml_file.string(), "traffic", line};
+        where.Record("traffic", line);
+      } else if (key == "labels" && !labels) {
+        labels = it->second;
+        where.Record("labels", line);
+      }
     }
-    if (spec.traffic.node.IsDefined()) document.remove("traffic");
+    if (traffic) document.remove("traffic");
+    if (labels) {
+      spec.labels = ReadLabels(*labels, &where);
+      document.remove("labels");
+    }
   }
   yaml::LoadYamlNode(document, "", &where, &spec);
   ApplyTrafficOverride(TrafficSettings{}, spec.traffic);
@@ -98,6 +141,13 @@ ScenarioSpec LoadScenarioDocument(YAML::Node document, const fs::path& yaml_file
 }
 
 }  // namespace
+
+std::string ScenarioSpec::Label(const std::string& key) const {
+  for (const auto& [name, value] : labels) {
+    if (name == key) return value;
+  }
+  return std::string();
+}
 
 ScenarioSpec LoadScenario(const fs::path& yaml_file) {
   return LoadScenarioDocument(yaml::ParseYamlFile(yaml_file), yaml_file);

@@ -12,6 +12,7 @@
 //   duration_s: 12.0
 //   target_lanelet_id: 1003   # the lane containing this lanelet is the target lane
 //   traffic: {mode: hybrid, interaction_distance_m: 40}   # optional, see below
+//   labels: {location: L03_curve_left, regime: dense, tier: hard}  # optional, see below
 //
 // The same file works with the real exiD data: point dataset_dir at the unpacked dataset (the
 // folder holding data/ and maps/) and pick a recording, track and lanelet from it.
@@ -19,6 +20,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "models/road.h"
@@ -44,6 +46,12 @@ struct ScenarioSpec {
   /// validated there (so files without it, e.g. the generator's, read and write unchanged);
   /// applied by the simulator (ApplyTrafficOverride). Absent: no override.
   yaml::RawNode traffic;
+  /// Optional `labels` mapping of label names to scalar values (text or numbers, kept as their
+  /// text, in file order), e.g. {location: L03_curve_left, regime: dense, tier: hard, split: dev,
+  /// density_veh_per_km: 41.2}. Free-form: merge-bench reads location, regime and tier into
+  /// runs.csv (experiments/runs_table.h), where the result tables group by tier and regime.
+  /// Read by LoadScenario beside Serialize, like `traffic`; not written by SaveYamlString.
+  std::vector<std::pair<std::string, std::string>> labels;
 
   // ---- Resolved by LoadScenario (not read from or written to YAML) ----
   std::filesystem::path source_file;     ///< the scenario YAML
@@ -54,6 +62,9 @@ struct ScenarioSpec {
 
   /// Frame period of the recording [s].
   double frame_period() const { return 1.0 / dataset.meta.frame_rate; }
+
+  /// The value of label `key`; empty if the scenario has no such label.
+  std::string Label(const std::string& key) const;
 
   template <typename Archive>
   void Serialize(Archive* a) {
@@ -73,7 +84,8 @@ struct ScenarioSpec {
 /// map is located, not loaded), that the ego track is in tracksMeta and exists at start_frame,
 /// and that the duration does not run past the recording's last frame. Throws yaml::YamlError
 /// ("FILE:LINE: key 'K': expected ..., got ...") for a missing or malformed file, unknown keys,
-/// wrong types and each failed check; errors inside the dataset's CSV files surface as
+/// wrong types (`labels` not a mapping, key 'labels'; a label that is not a scalar or repeats a
+/// name, key 'labels.NAME') and each failed check; errors inside the dataset's CSV files surface as
 /// RecordingFormatError. target_lanelet_id is checked against the map by the simulator.
 ScenarioSpec LoadScenario(const std::filesystem::path& yaml_file);
 

@@ -61,7 +61,8 @@ TEST(OutcomeRoundTripTest, EveryOutcomeRoundTripsThroughRunsCsv) {
     metrics.planner_error = outcomes[i] == RunOutcome::kPlannerError ||
                             outcomes[i] == RunOutcome::kPlannerCrash ||
                             outcomes[i] == RunOutcome::kPlannerHang;
-    std::vector<std::string> row = {"p", "p", "test", "s", std::to_string(i), std::to_string(i),
+    std::vector<std::string> row = {"p", "p", "test", "s", "L01", "dense", "hard",
+                                    std::to_string(i), std::to_string(i),
                                     "1", "2", "3", "0.1", "0123456789abcdef"};
     ASSERT_EQ(row.size(), RunKeyColumnNames().size());
     written.push_back(MetricsColumns(metrics));

@@ -38,8 +38,8 @@ MetricSummary Number(double mean, double lo, double hi) {
 
 std::vector<SummaryRow> Rows() {
   std::vector<SummaryRow> rows(3);
-  rows[0].scenario = rows[1].scenario = "scenario1_early_merge";
-  rows[2].scenario = "scenario2_dense_merge";
+  rows[0].group = rows[1].group = "scenario1_early_merge";
+  rows[2].group = "scenario2_dense_merge";
   rows[0].variant = "human";
   rows[1].variant = "pomdp_abt[reward.R_acc=10]";
   rows[2].variant = "pomdp_abt";

@@ -150,6 +150,64 @@ TEST_F(ScenarioTest, SavedSpecReadsBack) {
   EXPECT_EQ(back.target_lanelet_id, s.target_lanelet_id);
 }
 
+TEST_F(ScenarioTest, LabelsAreReadInOrderAsTextAndLeaveTheRestUnchanged) {
+  WriteYaml({"labels: {location: L03_curve_left, regime: dense, tier: hard, split: dev, "
+             "density_veh_per_km: 41.2, quoted: '007', flag: true}"});
+  const ScenarioSpec s = LoadScenario(yaml_);
+  const std::vector<std::pair<std::string, std::string>> expected = {
+      {"location", "L03_curve_left"}, {"regime", "dense"},  {"tier", "hard"},  {"split", "dev"},
+      {"density_veh_per_km", "41.2"},  {"quoted", "007"}, {"flag", "true"}};
+  EXPECT_EQ(s.labels, expected);
+  EXPECT_EQ(s.Label("tier"), "hard");
+  EXPECT_EQ(s.Label("density_veh_per_km"), "41.2");
+  EXPECT_EQ(s.Label("no_such_label"), "");
+  EXPECT_EQ(s.locations.Line("labels.regime"), 9);
+  // The other keys read as without labels, and the saved spec has no labels key.
+  WriteYaml();
+  const ScenarioSpec plain = LoadScenario(yaml_);
+  EXPECT_TRUE(plain.labels.empty());
+  EXPECT_EQ(plain.Label("tier"), "");
+  EXPECT_EQ(s.name, plain.name);
+  EXPECT_EQ(s.end_frame, plain.end_frame);
+  EXPECT_EQ(yaml::SaveYamlString(s), yaml::SaveYamlString(plain));
+  // A block mapping, beside a traffic override.
+  WriteYaml({"traffic: {mode: hybrid}", "labels:", "  tier: easy", "  regime: sparse"});
+  const ScenarioSpec block = LoadScenario(yaml_);
+  EXPECT_EQ(block.labels, (std::vector<std::pair<std::string, std::string>>{
+                              {"tier", "easy"}, {"regime", "sparse"}}));
+  EXPECT_TRUE(block.traffic.present());
+}
+
+TEST_F(ScenarioTest, BadLabelsNameFileLineAndKey) {
+  WriteYaml({"labels: hard"});
+  ExpectError({yaml_.string() + ":9: key 'labels': expected a mapping of label names to values, "
+                                "got 'hard'"});
+  WriteYaml({"labels: [easy, hard]"});
+  ExpectError({yaml_.string() + ":9: key 'labels': expected a mapping of label names to values"});
+  WriteYaml({"labels:"});
+  ExpectError({yaml_.string() + ":9: key 'labels': expected a mapping", "got null"});
+  WriteYaml({"labels:", "  tier: hard", "  regime: [dense, merge]"});
+  ExpectError({yaml_.string() + ":11: key 'labels.regime': expected a scalar (text or a number), "
+                                "got a sequence"});
+  WriteYaml({"labels:", "  location: {id: 3}"});
+  ExpectError({yaml_.string() + ":10: key 'labels.location': expected a scalar (text or a "
+                                "number), got a mapping"});
+  WriteYaml({"labels: {tier: ~}"});
+  ExpectError({yaml_.string() + ":9: key 'labels.tier': expected a scalar", "got null"});
+  WriteYaml({"labels: {tier: hard,", "  regime: dense, tier: easy}"});
+  ExpectError({yaml_.string() + ":10: key 'labels.tier': expected each label once, got a "
+                                "repeated label"});
+  // The same text through ParseScenario names the stand-in file.
+  try {
+    ParseScenario("name: x\nlabels: 3\n", root_ / "configs/in_memory.yaml");
+    ADD_FAILURE() << "ParseScenario did not throw";
+  } catch (const yaml::YamlError& e) {
+    EXPECT_EQ(e.file(), (root_ / "configs/in_memory.yaml").string());
+    EXPECT_EQ(e.line(), 2);
+    EXPECT_EQ(e.key(), "labels");
+  }
+}
+
 TEST_F(ScenarioTest, MissingFileUnknownKeyAndBadValues) {
   ExpectError({yaml_.string() + ": cannot open the file"});
 
