@@ -5,6 +5,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <optional>
 
 #include "models/collision.h"
@@ -198,9 +199,23 @@ WrittenTracks WriteTracks(const SyntheticLocation& location, const std::vector<A
       mx[k] = tx[k] + Normal(rng, 0.0, params.jitter_sd);
       my[k] = ty[k] + Normal(rng, 0.0, params.jitter_sd);
     }
+    // The true heading from the true motion; a standing vehicle keeps the heading it had (or,
+    // standing from the start, the one it will have), as a tracker holds it.
+    std::vector<double> motion(n, std::numeric_limits<double>::quiet_NaN());
     for (std::size_t k = 0; k < n; ++k) {
       const std::size_t k0 = k == 0 ? 0 : k - 1, k1 = std::min(n - 1, k + 1);
-      yaw[k] = std::atan2(ty[k1] - ty[k0], tx[k1] - tx[k0]) +
+      if (std::hypot(ty[k1] - ty[k0], tx[k1] - tx[k0]) > 1e-3) {
+        motion[k] = std::atan2(ty[k1] - ty[k0], tx[k1] - tx[k0]);
+      }
+    }
+    for (std::size_t k = 1; k < n; ++k) {
+      if (std::isnan(motion[k])) motion[k] = motion[k - 1];
+    }
+    for (std::size_t k = n - 1; k-- > 0;) {
+      if (std::isnan(motion[k])) motion[k] = motion[k + 1];
+    }
+    for (std::size_t k = 0; k < n; ++k) {
+      yaw[k] = (std::isnan(motion[k]) ? 0.0 : motion[k]) +
                Normal(rng, 0.0, params.heading_jitter_sd);
     }
     const double r = params.jitter_sd * params.jitter_sd;

@@ -110,14 +110,15 @@ Neighbour TrafficCore::Behind(const Snapshot& snap, int pos, unsigned mask) cons
   return {};
 }
 
-double TrafficCore::FollowLeaders(const Agent& a, const Snapshot& snap, int pos) const {
+double TrafficCore::FollowLeaders(const Agent& a, const Snapshot& snap, int pos,
+                                  const IdmParams& idm) const {
   const Snap& self = snap.snaps[pos];
-  double acc = IdmAcceleration(self.v, self.v, kIdmFreeRoadGap, a.drv.idm);
+  double acc = IdmAcceleration(self.v, self.v, kIdmFreeRoadGap, idm);
   const unsigned attention = Attention(a);
   for (Corridor c : loc_.drive_corridors()) {
     if ((attention & Bit(c)) == 0) continue;
     const Neighbour lead = Ahead(snap, pos, Bit(c));
-    if (lead.pos >= 0) acc = std::min(acc, Idm(a, self.v, lead));
+    if (lead.pos >= 0) acc = std::min(acc, IdmAcceleration(self.v, lead.v, lead.gap, idm));
   }
   return acc;
 }
@@ -184,6 +185,12 @@ void TrafficCore::StartLaneChange(Agent& a, Corridor to, double duration, double
 }
 
 void TrafficCore::Integrate(Agent& a, double t) {
+  // Below kLateralFullSpeed a lane change's lateral profile advances in proportion to the speed
+  // (its clock is held back) and the lateral wander in proportion below kWanderFullSpeed: a car
+  // cannot move sideways on the spot. Above both (every vehicle of the paper scenarios) they run
+  // on time.
+  constexpr double kLateralFullSpeed = 8.0, kWanderFullSpeed = 2.0;  // [m/s]
+  if (a.in_lc && a.v < kLateralFullSpeed) a.lc_t0 += dt_ * (1.0 - a.v / kLateralFullSpeed);
   const double v_new = std::max(0.0, a.v + a.a * dt_);
   const double travelled = a.v + a.a * dt_ < 0.0 && a.a < 0.0
                                ? a.v * a.v / (2.0 * -a.a)
@@ -216,14 +223,24 @@ void TrafficCore::Integrate(Agent& a, double t) {
   } else {
     const double w = loc_.Width(a.lane, a.s);
     const double max_wander = std::max(0.0, 0.5 * (w - a.width) - 0.2);
-    a.wander += -a.wander / a.drv.wander_tau * dt_ +
-                a.drv.wander_sd * std::sqrt(2.0 * dt_ / a.drv.wander_tau) * Normal(rng_, 0, 1);
+    const double wander_step =
+        -a.wander / a.drv.wander_tau * dt_ +
+        a.drv.wander_sd * std::sqrt(2.0 * dt_ / a.drv.wander_tau) * Normal(rng_, 0, 1);
+    a.wander += a.v < kWanderFullSpeed ? wander_step * a.v / kWanderFullSpeed : wander_step;
     a.wander = std::clamp(a.wander, -max_wander, max_wander);
     a.d = loc_.CentreOffset(a.lane, a.s) + a.wander;
   }
   const double ds = a.s - a.s_prev;
   const double along = ds * (1.0 - loc_.ReferenceCurvature(a.s) * a.d);
-  if (along > 1e-6) a.yaw = loc_.ReferenceHeading(a.s) + std::atan2(a.d - a.d_prev, along);
+  if (along > 1e-6) {
+    // A car turns by at most kMaxCurvature per metre driven, so a nearly standing vehicle keeps
+    // its heading (the bound never binds above walking speed).
+    constexpr double kMaxCurvature = 0.2;  // [1/m]
+    const double target = loc_.ReferenceHeading(a.s) + std::atan2(a.d - a.d_prev, along);
+    const double turn = std::remainder(target - a.yaw, 2.0 * kPi);
+    const double bound = kMaxCurvature * along;
+    a.yaw = std::abs(turn) <= bound ? target : a.yaw + std::copysign(bound, turn);
+  }
   a.noise += -a.noise / a.drv.noise_tau * dt_ +
              a.drv.noise_sd * std::sqrt(2.0 * dt_ / a.drv.noise_tau) * Normal(rng_, 0, 1);
   if (a.s > loc_.SimEnd(a.lane) && !a.in_lc) a.alive = false;
@@ -251,10 +268,17 @@ void TrafficCore::CheckCollisions(double t) {
         min_separation_ = std::min(min_separation_, sep);
       }
       if (BoxesOverlap(ba, bb)) {
+        auto describe = [](const Agent& x) {
+          return fmt::format("{}{} in corridor {}{} at {:.1f} m/s", x.merger ? "merger " : "",
+                             x.uid, CorridorIndex(x.lane),
+                             x.in_lc ? fmt::format(" changing to {}", CorridorIndex(x.lc_to))
+                                     : std::string(),
+                             x.v);
+        };
         throw GenerationError(fmt::format(
             "synthetic recording {}: vehicles {} and {} overlap at t = {:.2f} s (stations "
             "{:.2f} / {:.2f} m, offsets {:.2f} / {:.2f} m)",
-            recording_id_, a.uid, b.uid, t, a.s, b.s, a.d, b.d));
+            recording_id_, describe(a), describe(b), t, a.s, b.s, a.d, b.d));
       }
     }
   }

@@ -136,8 +136,13 @@ class TrafficCore {
   double Idm(const Agent& a, double v, const Neighbour& lead) const {
     return IdmAcceleration(v, lead.v, lead.pos < 0 ? kIdmFreeRoadGap : lead.gap, a.drv.idm);
   }
-  /// IDM towards the nearest leader in every corridor the agent attends to.
-  double FollowLeaders(const Agent& a, const Snapshot& snap, int pos) const;
+  /// IDM towards the nearest leader in every corridor the agent attends to, with the agent's
+  /// own parameters or `idm`.
+  double FollowLeaders(const Agent& a, const Snapshot& snap, int pos) const {
+    return FollowLeaders(a, snap, pos, a.drv.idm);
+  }
+  double FollowLeaders(const Agent& a, const Snapshot& snap, int pos,
+                       const IdmParams& idm) const;
   /// Adds a vehicle at station s_at of `lane` if the gap to the vehicle ahead allows speed v
   /// (reduced to the leader's + 1 m/s when it is near); returns false when it does not fit.
   bool TrySpawn(Corridor lane, const Driver& drv, bool truck, double v, double t, bool key,
