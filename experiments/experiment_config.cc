@@ -13,6 +13,7 @@
 
 #include "planners/registry.h"
 #include "scenarios/mining/scenario_index.h"
+#include "scenarios/suite/suite.h"
 #include "scenarios/seeds.h"
 
 namespace merge {
@@ -103,8 +104,20 @@ struct IndexSelectionFields {
   }
 };
 
+// The `suite` section: a generated scenario suite the scenarios come from (built on first use).
+struct SuiteFields {
+  std::filesystem::path cache;
+  std::filesystem::path manifest;
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit("cache", &cache, yaml::Required(), yaml::NonEmpty());
+    a->Visit("manifest", &manifest, yaml::Required(), yaml::NonEmpty());
+  }
+};
+
 struct ConfigFields {
   ExperimentConfig* config;
+  std::optional<SuiteFields> suite{};
   NoiseFields noise{&config->simulation.noise};
   LimitsFields limits{&config->simulation.limits};
   std::vector<yaml::RawNode> scenarios{};  // a path, a glob or an IndexSelectionFields each
@@ -129,6 +142,7 @@ struct ConfigFields {
     a->Visit("planners", &planners, yaml::Required(), yaml::NonEmpty());
     a->Visit("sweep", &sweep);
     a->Visit("tables", &tables);
+    a->Visit("suite", &suite);
   }
 };
 
@@ -643,6 +657,23 @@ ExperimentConfig LoadExperimentDocument(const YAML::Node& document,
   yaml::YamlLocations locations(file.string());
   yaml::LoadYamlNode(document, "", &locations, &fields);
 
+  if (fields.suite) {
+    // The suite's files are made by the first command that needs them (scenarios/suite).
+    const std::filesystem::path base = file.parent_path();
+    const std::filesystem::path cache =
+        fields.suite->cache.is_relative() ? base / fields.suite->cache : fields.suite->cache;
+    const std::filesystem::path manifest =
+        fields.suite->manifest.is_relative() ? base / fields.suite->manifest
+                                             : fields.suite->manifest;
+    if (!std::filesystem::exists(manifest)) {
+      locations.Fail("suite.manifest", "an existing manifest file",
+                     "'" + manifest.string() + "' (not found)");
+    }
+    suite::SuiteParams params;
+    params.progress = [](const std::string& line) { fmt::print(stderr, "{}\n", line); };
+    suite::EnsureSuite(cache.lexically_normal(), manifest, params);
+    config.suite_cache = cache.lexically_normal();
+  }
   SelectScenarios(fields.scenarios, file.parent_path(), &locations, &config);
   std::set<std::string> planner_names;
   for (std::size_t i = 0; i < fields.planners.size(); ++i) {

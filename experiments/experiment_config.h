@@ -147,6 +147,10 @@ struct ExperimentConfig {
   std::vector<std::filesystem::path> scenario_files;  ///< resolved against the config's folder
   std::vector<ScenarioSource> scenario_sources;       ///< the `scenarios` entries as given
   std::vector<ScenarioSpec> scenarios;    ///< loaded and validated
+  /// The `suite` section's cache folder (empty without one): `suite: {cache: DIR, manifest:
+  /// FILE}` (relative to the config's folder) makes the loader build the generated scenario
+  /// suite into DIR unless it is there already and matches FILE (scenarios/suite/suite.h).
+  std::filesystem::path suite_cache;
   std::vector<PlannerEntry> planners;
   SweepSpec sweep;
   /// The `tables` section (paper tables, experiments/paper_tables.h); tables_given says whether

@@ -28,7 +28,7 @@ const char* ToString(TerminationReason reason) {
 
 class LoadedScenarioBuilder {
  public:
-  static std::shared_ptr<LoadedScenario> Build(const ScenarioSpec& spec);
+  static std::shared_ptr<LoadedScenario> Build(const ScenarioSpec& spec, RecordingCache* cache);
 };
 
 namespace {
@@ -97,17 +97,21 @@ CollisionEvent Classify(double t, const AgentSample& other, const EgoSample& ego
 
 }  // namespace
 
-std::shared_ptr<LoadedScenario> LoadedScenarioBuilder::Build(const ScenarioSpec& spec) {
+std::shared_ptr<LoadedScenario> LoadedScenarioBuilder::Build(const ScenarioSpec& spec,
+                                                             RecordingCache* cache) {
   auto scenario = std::make_shared<LoadedScenario>();
   scenario->spec_ = spec;
-  scenario->recording_ = ReadRecording(spec.dataset.files);
-  const RecordingMeta& meta = scenario->recording_.meta();
+  RecordingCache own;
+  const std::shared_ptr<const Recording> recording =
+      (cache != nullptr ? cache : &own)->Get(spec.dataset.files);
+  const RecordingMeta& meta = recording->meta();
+  scenario->frame_rate_ = meta.frame_rate;
   scenario->road_ =
       LoadRoad(spec.dataset.map.string(), meta.x_utm_origin, meta.y_utm_origin).road;
   const std::string where = spec.source_file.string();
   scenario->target_lane_ = TargetLane(spec, scenario->road_);
   const std::optional<TrackRow> ego_row =
-      scenario->recording_.StateAt(spec.ego_track_id, spec.start_frame);
+      recording->StateAt(spec.ego_track_id, spec.start_frame);
   if (!ego_row) {
     throw std::runtime_error(fmt::format("{}: ego track {} has no row at start_frame {}", where,
                                          spec.ego_track_id, spec.start_frame));
@@ -128,10 +132,10 @@ std::shared_ptr<LoadedScenario> LoadedScenarioBuilder::Build(const ScenarioSpec&
   const int frames = spec.end_frame - spec.start_frame + 1;
   scenario->replay_.resize(frames);
   scenario->recorded_ego_.resize(frames);
-  const TrackColumns& rows = scenario->recording_.rows();
+  const TrackColumns& rows = recording->rows();
   for (int k = 0; k < frames; ++k) {
     const int frame = spec.start_frame + k;
-    for (const std::uint32_t index : scenario->recording_.RowsAtFrame(frame)) {
+    for (const std::uint32_t index : recording->RowsAtFrame(frame)) {
       const TrackRow row = rows.Row(index);
       int agent_lane = -1;
       const LanePoint point = LocateOnRoad(scenario->road_, lane_of, row, &agent_lane);
@@ -161,21 +165,35 @@ std::shared_ptr<LoadedScenario> LoadedScenarioBuilder::Build(const ScenarioSpec&
     }
   }
   // Mean recorded speed of every track, over its whole track.
-  for (std::size_t t = 0; t < scenario->recording_.tracks().size(); ++t) {
-    const RowRange range = scenario->recording_.TrackRows(static_cast<int>(t));
+  for (std::size_t t = 0; t < recording->tracks().size(); ++t) {
+    const RowRange range = recording->TrackRows(static_cast<int>(t));
     if (range.size() == 0) continue;
     double sum = 0.0;
     for (std::size_t r = range.begin; r < range.end; ++r) {
       sum += std::hypot(rows.x_velocity[r], rows.y_velocity[r]);
     }
-    scenario->track_mean_speed_[scenario->recording_.tracks()[t].track_id] =
+    scenario->track_mean_speed_[recording->tracks()[t].track_id] =
         sum / static_cast<double>(range.size());
   }
   return scenario;
 }
 
 std::shared_ptr<const LoadedScenario> LoadedScenario::Load(const ScenarioSpec& spec) {
-  return LoadedScenarioBuilder::Build(spec);
+  return LoadedScenarioBuilder::Build(spec, nullptr);
+}
+
+std::shared_ptr<const LoadedScenario> LoadedScenario::Load(const ScenarioSpec& spec,
+                                                           RecordingCache* cache) {
+  return LoadedScenarioBuilder::Build(spec, cache);
+}
+
+std::shared_ptr<const Recording> RecordingCache::Get(const RecordingFiles& files) {
+  if (recording_ == nullptr || files.tracks != tracks_) {
+    recording_.reset();  // free the previous one before reading the next
+    recording_ = std::make_shared<const Recording>(ReadRecording(files));
+    tracks_ = files.tracks;
+  }
+  return recording_;
 }
 
 SimulationTrace RunClosedLoop(const LoadedScenario& scenario, const SimulationSettings& settings,

@@ -55,7 +55,20 @@ struct SimulationSettings {
   bool ego_absent = false;
 };
 
-/// A scenario loaded once and shared read-only by all its runs.
+/// The recordings that scenarios are built from, read once while consecutive scenarios use the
+/// same one (a suite's scenarios come in recording order; a recording of a dense location is
+/// hundreds of megabytes). Holds the last recording read.
+class RecordingCache {
+ public:
+  std::shared_ptr<const Recording> Get(const RecordingFiles& files);
+
+ private:
+  std::filesystem::path tracks_;
+  std::shared_ptr<const Recording> recording_;
+};
+
+/// A scenario loaded once and shared read-only by all its runs. It keeps what the runs need
+/// (the road, the located replay, the recorded ego), not the recording.
 class LoadedScenario {
  public:
   LoadedScenario() = default;
@@ -63,13 +76,15 @@ class LoadedScenario {
   /// Throws std::runtime_error naming the file and what is wrong (missing ego track, the ego
   /// track absent at start_frame, target lanelet not in the map, ...).
   static std::shared_ptr<const LoadedScenario> Load(const ScenarioSpec& spec);
+  /// As Load, taking the recording from `cache`.
+  static std::shared_ptr<const LoadedScenario> Load(const ScenarioSpec& spec,
+                                                    RecordingCache* cache);
 
   const ScenarioSpec& spec() const { return spec_; }
   const Road& road() const { return road_; }
-  const Recording& recording() const { return recording_; }
   int target_lane() const { return target_lane_; }
   int start_lane() const { return start_lane_; }
-  double frame_period() const { return 1.0 / recording_.meta().frame_rate; }
+  double frame_period() const { return 1.0 / frame_rate_; }
   /// The ego's initial state (by projection of the ego track at start_frame).
   const EgoState& initial_ego_state() const { return initial_ego_; }
   double ego_length() const { return ego_length_; }
@@ -98,7 +113,7 @@ class LoadedScenario {
  private:
   ScenarioSpec spec_;
   Road road_;
-  Recording recording_;
+  double frame_rate_ = 25.0;
   int target_lane_ = -1;
   int start_lane_ = -1;
   EgoState initial_ego_;

@@ -357,20 +357,23 @@ SuiteBuildResult BuildSuite(const fs::path& root, const SuiteParams& params) {
           site, location.split, regime.name, merge.recording_id, merge.ego_track_id,
           merge.human_merge_time_s, difficulty.tier);
       std::string yaml = mining::MergeScenarioYaml(merge, name, description, "../dataset");
-      yaml += fmt::format(
-          "labels:\n  location: {}\n  regime: {}\n  tier: {}\n  split: {}\n  difficulty: {}\n"
-          "  density_veh_per_km: {}\n  speed_difference_mps: {}\n  front_gap_m: {}\n"
-          "  rear_gap_m: {}\n  accel_left_at_merge_m: {}\n",
-          site, regime.name, difficulty.tier, location.split, difficulty.points,
-          Number(merge.density_veh_per_km),
-          merge.target_lane_mean_speed_mps
-              ? Number(*merge.target_lane_mean_speed_mps - merge.ego_speed_mps)
-              : std::string("null"),
-          merge.front_gap_m ? Number(*merge.front_gap_m) : std::string("null"),
-          merge.rear_gap_m ? Number(*merge.rear_gap_m) : std::string("null"),
-          Number(merge.accel_left_at_merge_m));
+      // Labels (experiments group tables by location, regime and tier); a feature without a
+      // value (no leader, no follower) is left out.
+      yaml += fmt::format("labels:\n  location: {}\n  regime: {}\n  tier: {}\n  split: {}\n"
+                          "  difficulty: {}\n  density_veh_per_km: {}\n",
+                          site, regime.name, difficulty.tier, location.split, difficulty.points,
+                          Number(merge.density_veh_per_km));
+      if (merge.target_lane_mean_speed_mps) {
+        yaml += fmt::format("  speed_difference_mps: {}\n",
+                            Number(*merge.target_lane_mean_speed_mps - merge.ego_speed_mps));
+      }
+      if (merge.front_gap_m) yaml += fmt::format("  front_gap_m: {}\n", Number(*merge.front_gap_m));
+      if (merge.rear_gap_m) yaml += fmt::format("  rear_gap_m: {}\n", Number(*merge.rear_gap_m));
+      yaml += fmt::format("  accel_left_at_merge_m: {}\n", Number(merge.accel_left_at_merge_m));
       WriteFileAtomically(scenarios / file, yaml);
-      index += mining::IndexRow(merge, file) +
+      // The miner's row under the suite's scenario name.
+      const std::string row = mining::IndexRow(merge, file);
+      index += name + row.substr(row.find(',')) +
                fmt::format(",{},{},{},{},{}\n", site, regime.name, location.split,
                            difficulty.points, difficulty.tier);
       ++result.scenarios;

@@ -34,9 +34,8 @@ SuiteTraffic::SuiteTraffic(const SyntheticLocation& location, const TrafficRegim
 
 double SuiteTraffic::StopStation() const {
   const LocationParams& p = loc_.params();
-  // Just far enough into the taper that a waiting merger's box reaches into the target lane
-  // (the traffic core counts it there, so that lane's drivers stop behind it: nosing in).
-  return p.taper_start + 0.55 * (p.taper_end - p.taper_start);
+  // The end of the parallel part: in the taper the lane soon gets narrower than a car.
+  return p.taper_start;
 }
 
 double SuiteTraffic::Urgency(double s) const {
@@ -219,9 +218,15 @@ void SuiteTraffic::MergerDecisions(const Snapshot& snap, double t) {
     const double v = a.v;
     // At low speed the lateral profile advances with the speed (TrafficCore::Integrate).
     const double T = a.drv.lc_duration;
-    // Creeping along the parallel part a driver waits for a better chance; in the taper (or
-    // standing at its stop point) it takes any acceptable gap.
-    if ((v < 1.0 && a.s < lp.taper_start) || a.s + 0.5 * v * T > lp.taper_end - 5.0) continue;
+    // Creeping along the parallel part a driver waits for a better chance; standing at the
+    // lane's end it takes any acceptable gap. The car must stay inside the narrowing taper: the
+    // change starts before the taper is a tenth in and crosses the boundary before it is 40 % in
+    // (the lane is then still 2.25 m wide at 3.75 m).
+    const double taper = lp.taper_end - lp.taper_start;
+    if ((v < 1.0 && u < 0.9) || a.s + 0.5 * a.length > lp.taper_start + 0.1 * taper ||
+        a.s + 0.5 * v * T > lp.taper_start + 0.4 * taper) {
+      continue;
+    }
     const Neighbour lead = Ahead(snap, pos, Bit(Corridor::kRightMain));
     const Neighbour lag = Behind(snap, pos, Bit(Corridor::kRightMain));
     bool ok = true;

@@ -14,8 +14,8 @@
 // The human mergers (ramp_flow of them per hour) enter the ramp upstream of the map. On the
 // acceleration lane each adapts its speed to the target lane (desired speed: the target-lane
 // traffic alongside + 2 m/s, capped by its own), signals, and changes lanes at the first gap its
-// gap-acceptance rule accepts; if none comes it stops a little past the middle of the taper, its
-// box reaching into the target lane, and waits.
+// gap-acceptance rule accepts; if none comes it stops at the end of the parallel part and waits
+// (right-lane drivers yield to it there).
 // The rule (a forced-merging model: critical gaps that shrink as the lane runs out, cf. Kita
 // 1999, Hidas 2005, Marczak et al. 2013): with urgency u = 1 - (lane left to the stop point) /
 // (its length from accel_start), in [0, 1],
@@ -23,7 +23,9 @@
 //          behind the leader >= -3 m/s^2;
 //   lag:   g_lag + (v - v_lag) * 1 s >= max(g_min', T_lag v_lag (1 - 0.7 u)) and the follower's
 //          IDM braking behind the merger >= -(1.5 + 1.5 u) m/s^2;
-//   room:  the lane-change's midpoint (the boundary crossing) lies before the taper's end;
+//   room:  the car stays inside the narrowing taper: the change starts with the front at most a
+//          tenth into the taper and crosses the boundary (its midpoint) before 40 % of it;
+//   speed: a driver creeping below 1 m/s waits unless it stands at the lane's end (u >= 0.9);
 // with both bumper gaps >= g_min' = g_min (1 - 0.6 u), per-driver T_lead in [0.4, 1.0] s, T_lag
 // in [0.5, 1.2] s, g_min in [2, 4] m: short gaps
 // are accepted, as real drivers accept them, mostly when the lane runs out. The lane change
