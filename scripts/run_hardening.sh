@@ -70,8 +70,12 @@ SIGNAL_TESTS='^IsolationTest\.'
 #    decides and two searches with the same seed grow different trees;
 #  - IsolationTest.CrashesAndHangsAreRecordedAndTheExperimentGoesOn: it gives each isolated run
 #    2 s before recording a hang, and an idm_mobil run of scenario 1 takes 1.7-2.0 s under ASan.
+#  - SuiteSanityTest replays the human in all of the suite's scenarios (a gigabyte of generated
+#    recordings read and located); under the sanitizers that alone would take several minutes. The
+#    code it exercises (generator, miner, loader, simulator) is covered there by the suite's and
+#    the paper's own tests.
 # Override with TIMING_EXCLUDE='' (or another ctest regex).
-TIMING_EXCLUDE="${TIMING_EXCLUDE-PlannerConformanceTest\.(ResetWithTheSameSeedRepeatsTheControls|TwoInstancesWithTheSameSeedGiveTheSameControls)/ompl_sst|IsolationTest\.CrashesAndHangsAreRecordedAndTheExperimentGoesOn}"
+TIMING_EXCLUDE="${TIMING_EXCLUDE-PlannerConformanceTest\.(ResetWithTheSameSeedRepeatsTheControls|TwoInstancesWithTheSameSeedGiveTheSameControls)/ompl_sst|IsolationTest\.CrashesAndHangsAreRecordedAndTheExperimentGoesOn|SuiteSanityTest\.}"
 EXCLUDE="$SIGNAL_TESTS${TIMING_EXCLUDE:+|$TIMING_EXCLUDE}"
 
 failed=0  # set by any failing step; the fuzz targets run even after a test failure

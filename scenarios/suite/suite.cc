@@ -1,6 +1,9 @@
 #include "scenarios/suite/suite.h"
 
+#include <fcntl.h>
 #include <fmt/format.h>
+#include <sys/file.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
@@ -71,7 +74,9 @@ LocationParams MakeLocation(const Layout& l) {
     p.exit_offset = 25.0;
     p.road_length = p.exit_end() + 30.0;
   } else {
-    p.road_length = p.taper_end + 170.0;
+    // Room downstream: a planner that merges early and drives at the limit stays on the map
+    // (its main lanes end there) until the scenario ends.
+    p.road_length = p.taper_end + 400.0;
   }
   return p;
 }
@@ -212,17 +217,19 @@ Difficulty SuiteDifficulty(const mining::MergeRecord& m) {
 
 namespace {
 
-// One recording, generated and written; what the miner finds in it.
-struct RecordingOutcome {
-  mining::RecordingMergeResult mined;
-  int attempt = 0;
-  int mergers = 0;        // merging vehicles simulated
-  int lane_changes = 0;   // of them, changed lanes
-  double mean_urgency = 0.0;
-};
+using RecordingOutcome = GeneratedSuiteRecording;
 
-RecordingOutcome GenerateOne(const SuiteRecording& spec, const fs::path& dataset,
-                             const SuiteParams& params) {
+}  // namespace
+
+void WriteSuiteMaps(const fs::path& dataset) {
+  for (const SuiteLocation& location : SuiteLocations()) {
+    synthetic::WriteLanelet2Osm(synthetic::SyntheticLocation(location.params),
+                                synthetic::MapPathIn(dataset, location.params));
+  }
+}
+
+GeneratedSuiteRecording GenerateSuiteRecording(const SuiteRecording& spec, const fs::path& dataset,
+                                               const SuiteParams& params) {
   const SuiteLocation& location = SuiteLocations()[spec.location];
   const TrafficRegime& regime = SuiteRegimes()[spec.regime];
   const synthetic::SyntheticLocation geometry(location.params);
@@ -273,8 +280,6 @@ RecordingOutcome GenerateOne(const SuiteRecording& spec, const fs::path& dataset
                                                regime.name, reasons));
 }
 
-}  // namespace
-
 SuiteBuildResult BuildSuite(const fs::path& root, const SuiteParams& params) {
   const auto begin = std::chrono::steady_clock::now();
   const fs::path dataset = root / "dataset";
@@ -282,10 +287,7 @@ SuiteBuildResult BuildSuite(const fs::path& root, const SuiteParams& params) {
   fs::remove(root / "BUILT");
   fs::remove_all(scenarios);
   fs::remove_all(dataset / "data");
-  for (const SuiteLocation& location : SuiteLocations()) {
-    synthetic::WriteLanelet2Osm(synthetic::SyntheticLocation(location.params),
-                                synthetic::MapPathIn(dataset, location.params));
-  }
+  WriteSuiteMaps(dataset);
   const std::vector<SuiteRecording> recordings = SuiteRecordings();
   std::vector<RecordingOutcome> outcomes(recordings.size());
   std::vector<std::string> errors(recordings.size());
@@ -295,7 +297,7 @@ SuiteBuildResult BuildSuite(const fs::path& root, const SuiteParams& params) {
   auto worker = [&] {
     for (std::size_t i = next++; i < recordings.size(); i = next++) {
       try {
-        outcomes[i] = GenerateOne(recordings[i], dataset, params);
+        outcomes[i] = GenerateSuiteRecording(recordings[i], dataset, params);
       } catch (const std::exception& e) {
         errors[i] = e.what();
       }
@@ -451,10 +453,38 @@ std::vector<std::string> CompareManifest(const std::string& expected_manifest, c
   return differences;
 }
 
+namespace {
+
+// An exclusive flock(2) on a file beside the cache, held while the cache is checked and built:
+// parallel commands (shards of one experiment) build it once and the others wait.
+class CacheLock {
+ public:
+  explicit CacheLock(const fs::path& root) {
+    if (root.has_parent_path()) fs::create_directories(root.parent_path());
+    const std::string path = root.string() + ".lock";
+    fd_ = ::open(path.c_str(), O_CREAT | O_RDWR, 0644);
+    if (fd_ < 0 || ::flock(fd_, LOCK_EX) != 0) {
+      throw std::runtime_error("cannot lock " + path);
+    }
+  }
+  ~CacheLock() {
+    ::flock(fd_, LOCK_UN);
+    ::close(fd_);
+  }
+  CacheLock(const CacheLock&) = delete;
+  CacheLock& operator=(const CacheLock&) = delete;
+
+ private:
+  int fd_ = -1;
+};
+
+}  // namespace
+
 void EnsureSuite(const fs::path& root, const fs::path& expected_manifest,
                  const SuiteParams& params) {
   const std::string manifest = ReadText(expected_manifest);
   const std::string stamp = fmt::format("{:016x}\n", StableHash(manifest));
+  const CacheLock lock(root);
   if (fs::exists(root / "BUILT") && ReadText(root / "BUILT") == stamp) return;
   BuildSuite(root, params);
   const std::vector<std::string> differences = CompareManifest(manifest, root);

@@ -72,6 +72,25 @@ struct Difficulty {
 };
 Difficulty SuiteDifficulty(const mining::MergeRecord& merge);
 
+/// Writes the eight locations' lanelet2 maps below dataset_root (maps/lanelet2/...).
+void WriteSuiteMaps(const std::filesystem::path& dataset_root);
+
+/// What generating one recording gave.
+struct GeneratedSuiteRecording {
+  mining::RecordingMergeResult mined;  ///< the miner's merges in it
+  int attempt = 0;       ///< the seed attempt that had no overlapping boxes
+  int mergers = 0;       ///< merging vehicles simulated (warm-up included)
+  int lane_changes = 0;  ///< of them, changed lanes
+  double mean_urgency = 0.0;  ///< of those lane changes (suite_traffic.h)
+};
+/// Generates one recording of the suite and writes it to dataset_root/data (its map must be
+/// written separately, WriteSuiteMaps). Attempt k seeds std::seed_seq{seed, recording_id, k};
+/// attempts whose simulation has overlapping boxes are discarded. Throws
+/// synthetic::GenerationError when all params.max_attempts fail.
+GeneratedSuiteRecording GenerateSuiteRecording(const SuiteRecording& recording,
+                                               const std::filesystem::path& dataset_root,
+                                               const SuiteParams& params = {});
+
 struct SuiteBuildResult {
   int recordings = 0;
   int ramp_tracks = 0;
@@ -96,7 +115,8 @@ std::vector<std::string> CompareManifest(const std::string& expected_manifest,
                                          const std::filesystem::path& root);
 
 /// The suite's cache as a command needs it: if root/BUILT does not name `expected_manifest`'s
-/// hash, builds the suite there and checks it against the manifest. Throws std::runtime_error
+/// hash, builds the suite there and checks it against the manifest (under an exclusive lock on
+/// root + ".lock", so that parallel commands build it once). Throws std::runtime_error
 /// naming the first differing files when the generated suite is not the committed one.
 void EnsureSuite(const std::filesystem::path& root, const std::filesystem::path& expected_manifest,
                  const SuiteParams& params = {});

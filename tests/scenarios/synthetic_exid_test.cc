@@ -1,4 +1,4 @@
-// Tests of the synthetic ExiD generator (scenarios/synthetic_exid.h) and round trips of the
+// Tests of the synthetic ExiD generator (scenarios/synthetic/) and round trips of the
 // committed dataset data/exid_synthetic through the map, recording and scenario readers.
 #include "scenarios/synthetic/paper_scenarios.h"
 #include "scenarios/synthetic/sampling.h"

@@ -1,0 +1,61 @@
+// The scenario suite as the shipped configs use it (configs/suite_human.yaml): generated into
+// cache/suite on first use and checked against configs/suite/manifest.txt; at least 300
+// scenarios, at least 60 per tier, both splits and every regime present; and the recorded human,
+// replayed, succeeds in at least 99 % of them with no at-fault collision (otherwise the miner or
+// the generated data is wrong).
+
+#include <gtest/gtest.h>
+
+#include <map>
+#include <set>
+#include <string>
+
+#include "experiments/experiment_config.h"
+#include "experiments/runner.h"
+#include "experiments/runs_table.h"
+#include "experiments_test_util.h"
+
+namespace merge {
+namespace {
+
+using testing::kSource;
+using testing::TempDir;
+
+TEST(SuiteSanityTest, HumanReplaySucceedsInAtLeast99PercentOfTheSuite) {
+  const auto dir = TempDir("suite_sanity_" + std::to_string(::getpid()));
+  const ExperimentConfig config = LoadExperimentConfig(kSource / "configs" / "suite_human.yaml");
+  ASSERT_GE(config.scenarios.size(), 300u);
+  std::map<std::string, int> tiers;
+  std::set<std::string> regimes, splits;
+  for (const ScenarioSpec& spec : config.scenarios) {
+    ++tiers[spec.Label("tier")];
+    regimes.insert(spec.Label("regime"));
+    splits.insert(spec.Label("split"));
+  }
+  EXPECT_GE(tiers["easy"], 60);
+  EXPECT_GE(tiers["medium"], 60);
+  EXPECT_GE(tiers["hard"], 60);
+  EXPECT_EQ(tiers.size(), 3u);
+  EXPECT_EQ(regimes, (std::set<std::string>{"free", "dense", "congested", "trucks"}));
+  EXPECT_EQ(splits, (std::set<std::string>{"dev", "test"}));
+
+  RunnerOptions options;
+  options.progress = false;
+  options.jobs = 2;
+  options.out_dir = dir;
+  RunExperiment(config, options);
+  const RunsTable table = ReadRunsCsv(dir / "runs.csv");
+  ASSERT_EQ(table.rows.size(), config.scenarios.size());
+  int successes = 0;
+  for (std::size_t r = 0; r < table.rows.size(); ++r) {
+    SCOPED_TRACE(table.Text(r, "scenario"));
+    EXPECT_EQ(table.Number(r, "at_fault_collision"), 0.0);
+    if (table.Number(r, "success") == 1.0) ++successes;
+  }
+  EXPECT_GE(successes, 0.99 * static_cast<double>(table.rows.size()))
+      << successes << " of " << table.rows.size();
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace merge
