@@ -671,8 +671,11 @@ ExperimentConfig LoadExperimentDocument(const YAML::Node& document,
     }
     suite::SuiteParams params;
     params.progress = [](const std::string& line) { fmt::print(stderr, "{}\n", line); };
-    suite::EnsureSuite(cache.lexically_normal(), manifest, params);
-    config.suite_cache = cache.lexically_normal();
+    try {
+      suite::EnsureSuite(cache.lexically_normal(), manifest, params);
+    } catch (const std::exception& e) {
+      locations.Fail("suite", "a suite cache that builds and matches its manifest", e.what());
+    }
   }
   SelectScenarios(fields.scenarios, file.parent_path(), &locations, &config);
   std::set<std::string> planner_names;

@@ -19,6 +19,9 @@
 //     columns: [success, at_fault, merge_time, min_ttc, plan_p95]
 //     ci: false                 # 95 % intervals in a second row (default true)
 //     labels: {scenario1_early_merge: "S1 early merge"}   # readable names by scenario/planner
+//   suite:                      # optional: a generated scenario suite (scenarios/suite/suite.h),
+//     cache: ../cache/suite     # built into this folder on first use (under a lock) unless
+//     manifest: suite/manifest.txt   # it is there and matches this committed manifest
 //   scenarios:                  # in this order; scenario names unique across all entries
 //     - scenarios/scenario1.yaml                      # a file, relative to this file
 //     - exid/scenarios/r0*_t*.yaml                    # a glob (has * ? or [): matching files
@@ -147,10 +150,6 @@ struct ExperimentConfig {
   std::vector<std::filesystem::path> scenario_files;  ///< resolved against the config's folder
   std::vector<ScenarioSource> scenario_sources;       ///< the `scenarios` entries as given
   std::vector<ScenarioSpec> scenarios;    ///< loaded and validated
-  /// The `suite` section's cache folder (empty without one): `suite: {cache: DIR, manifest:
-  /// FILE}` (relative to the config's folder) makes the loader build the generated scenario
-  /// suite into DIR unless it is there already and matches FILE (scenarios/suite/suite.h).
-  std::filesystem::path suite_cache;
   std::vector<PlannerEntry> planners;
   SweepSpec sweep;
   /// The `tables` section (paper tables, experiments/paper_tables.h); tables_given says whether

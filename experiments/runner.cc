@@ -478,13 +478,17 @@ std::filesystem::path RunExperiment(const ExperimentConfig& config, const Runner
   // results.
   std::vector<std::shared_ptr<const LoadedScenario>> scenarios;
   std::map<std::string, std::size_t> scenario_slot;
-  RecordingCache recordings;
-  for (const ScenarioSpec& spec : config.scenarios) {
-    const bool needed = std::any_of(selected.begin(), selected.end(),
-                                    [&](const RunKey* key) { return key->scenario == spec.name; });
-    if (!needed) continue;
-    scenario_slot[spec.name] = scenarios.size();
-    scenarios.push_back(LoadedScenario::Load(spec, &recordings));
+  {
+    // Consecutive scenarios of one recording read it once; it is freed before the runs start.
+    RecordingCache recordings;
+    for (const ScenarioSpec& spec : config.scenarios) {
+      const bool needed = std::any_of(selected.begin(), selected.end(), [&](const RunKey* key) {
+        return key->scenario == spec.name;
+      });
+      if (!needed) continue;
+      scenario_slot[spec.name] = scenarios.size();
+      scenarios.push_back(LoadedScenario::Load(spec, &recordings));
+    }
   }
   for (PlannedRun& p : todo) p.scenario = scenario_slot.at(p.key.scenario);
 

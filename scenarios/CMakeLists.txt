@@ -7,6 +7,9 @@ file(GLOB MERGE_SCENARIOS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/
      ${CMAKE_CURRENT_SOURCE_DIR}/mining/*.cc)
 add_library(merge_scenarios ${MERGE_SCENARIOS_SOURCES})
 add_library(merge::scenarios ALIAS merge_scenarios)
+# The generated data (synthetic/, suite/) must be the same bytes with every compiler and on every
+# machine: no fused multiply-adds (g++ contracts by default where the target has FMA).
+target_compile_options(merge_scenarios PRIVATE $<$<COMPILE_LANG_AND_ID:CXX,GNU,Clang>:-ffp-contract=off>)
 target_include_directories(merge_scenarios PUBLIC ${MERGE_SOURCE_ROOT} PRIVATE ${GeographicLib_INCLUDE_DIRS})
 find_package(Threads REQUIRED)
 target_link_libraries(merge_scenarios PUBLIC merge::models yaml-cpp Threads::Threads PRIVATE pugixml::pugixml ${GeographicLib_LIBRARIES} fmt::fmt)

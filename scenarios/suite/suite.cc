@@ -87,9 +87,16 @@ void WriteFileAtomically(const fs::path& path, const std::string& text) {
   {
     std::ofstream file(temporary, std::ios::binary | std::ios::trunc);
     file << text;
+    file.close();
     if (!file) throw std::runtime_error("cannot write " + temporary.string());
   }
   fs::rename(temporary, path);
+}
+
+// "cache/suite/" and "cache/suite" are the same cache (and lock).
+fs::path WithoutTrailingSeparator(fs::path root) {
+  root = root.lexically_normal();
+  return root.has_filename() || !root.has_parent_path() ? root : root.parent_path();
 }
 
 std::string ReadText(const fs::path& path) {
@@ -233,6 +240,11 @@ GeneratedSuiteRecording GenerateSuiteRecording(const SuiteRecording& spec, const
   const SuiteLocation& location = SuiteLocations()[spec.location];
   const TrafficRegime& regime = SuiteRegimes()[spec.regime];
   const synthetic::SyntheticLocation geometry(location.params);
+  const Lanelet2Map map = ParseLanelet2Map(synthetic::Lanelet2OsmText(geometry),
+                                           location.params.location_name,
+                                           location.params.utm_origin);
+  Road road = BuildRoad(map);
+  const mining::MinerMap miner_map(LoadedRoad{map, std::move(road)});
   std::string reasons;
   for (int attempt = 0; attempt < params.max_attempts; ++attempt) {
     std::seed_seq seq{static_cast<std::uint32_t>(params.seed & 0xffffffffu),
@@ -253,11 +265,6 @@ GeneratedSuiteRecording GenerateSuiteRecording(const SuiteRecording& spec, const
       synthetic::WrittenTracks written =
           synthetic::WriteTracks(geometry, traffic.agents(), writer, rng);
       WriteRecording(written.recording, dataset / "data", spec.recording_id);
-      const Lanelet2Map map = ParseLanelet2Map(synthetic::Lanelet2OsmText(geometry),
-                                               location.params.location_name,
-                                               location.params.utm_origin);
-      Road road = BuildRoad(map);
-      const mining::MinerMap miner_map(LoadedRoad{map, std::move(road)});
       RecordingOutcome outcome;
       outcome.mined = mining::MineRecording(written.recording, miner_map);
       outcome.attempt = attempt;
@@ -280,13 +287,16 @@ GeneratedSuiteRecording GenerateSuiteRecording(const SuiteRecording& spec, const
                                                regime.name, reasons));
 }
 
-SuiteBuildResult BuildSuite(const fs::path& root, const SuiteParams& params) {
+SuiteBuildResult BuildSuite(const fs::path& root_in, const SuiteParams& params) {
   const auto begin = std::chrono::steady_clock::now();
+  const fs::path root = WithoutTrailingSeparator(root_in);
   const fs::path dataset = root / "dataset";
   const fs::path scenarios = root / "scenarios";
+  // Everything is made anew: nothing of an earlier or interrupted build may stay behind.
   fs::remove(root / "BUILT");
+  fs::remove(root / "manifest.txt");
   fs::remove_all(scenarios);
-  fs::remove_all(dataset / "data");
+  fs::remove_all(dataset);
   WriteSuiteMaps(dataset);
   const std::vector<SuiteRecording> recordings = SuiteRecordings();
   std::vector<RecordingOutcome> outcomes(recordings.size());
@@ -303,16 +313,20 @@ SuiteBuildResult BuildSuite(const fs::path& root, const SuiteParams& params) {
       }
       const int finished = ++done;
       if (params.progress) {
-        const double elapsed =
-            std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
-        const double eta = elapsed / finished * (static_cast<double>(recordings.size()) - finished);
-        std::lock_guard<std::mutex> lock(progress_mutex);
-        const RecordingOutcome& o = outcomes[i];
-        params.progress(fmt::format(
-            "suite: {}/{} recordings, {:.0f} s elapsed, ETA {:.0f} s (recording {}: attempt {}, "
-            "{} mergers, {} lane changes at mean urgency {:.2f}, {} merges mined)",
-            finished, recordings.size(), elapsed, eta, recordings[i].recording_id, o.attempt,
-            o.mergers, o.lane_changes, o.mean_urgency, o.mined.merges.size()));
+        try {  // a failing progress line must not take the build (or the process) down
+          const double elapsed =
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
+          const double eta =
+              elapsed / finished * (static_cast<double>(recordings.size()) - finished);
+          std::lock_guard<std::mutex> lock(progress_mutex);
+          const RecordingOutcome& o = outcomes[i];
+          params.progress(fmt::format(
+              "suite: {}/{} recordings, {:.0f} s elapsed, ETA {:.0f} s (recording {}: attempt {}, "
+              "{} mergers, {} lane changes at mean urgency {:.2f}, {} merges mined)",
+              finished, recordings.size(), elapsed, eta, recordings[i].recording_id, o.attempt,
+              o.mergers, o.lane_changes, o.mean_urgency, o.mined.merges.size()));
+        } catch (...) {
+        }
       }
     }
   };
@@ -362,9 +376,11 @@ SuiteBuildResult BuildSuite(const fs::path& root, const SuiteParams& params) {
       // Labels (experiments group tables by location, regime and tier); a feature without a
       // value (no leader, no follower) is left out.
       yaml += fmt::format("labels:\n  location: {}\n  regime: {}\n  tier: {}\n  split: {}\n"
-                          "  difficulty: {}\n  density_veh_per_km: {}\n",
-                          site, regime.name, difficulty.tier, location.split, difficulty.points,
-                          Number(merge.density_veh_per_km));
+                          "  difficulty: {}\n",
+                          site, regime.name, difficulty.tier, location.split, difficulty.points);
+      if (std::isfinite(merge.density_veh_per_km)) {
+        yaml += fmt::format("  density_veh_per_km: {}\n", Number(merge.density_veh_per_km));
+      }
       if (merge.target_lane_mean_speed_mps) {
         yaml += fmt::format("  speed_difference_mps: {}\n",
                             Number(*merge.target_lane_mean_speed_mps - merge.ego_speed_mps));
@@ -411,7 +427,11 @@ std::string ManifestText(const fs::path& root) {
   for (const fs::directory_entry& entry : fs::recursive_directory_iterator(root)) {
     if (!entry.is_regular_file()) continue;
     const std::string relative = entry.path().lexically_relative(root).generic_string();
-    if (relative == "manifest.txt" || relative == "BUILT") continue;
+    const std::string extension = entry.path().extension().string();
+    if (relative == "manifest.txt" || relative == "BUILT" || extension == ".tmp" ||
+        extension == ".lock") {
+      continue;
+    }
     lines.push_back(fmt::format("{:016x} {} {}", HashFile(entry.path()), entry.file_size(),
                                 relative));
   }
@@ -453,38 +473,31 @@ std::vector<std::string> CompareManifest(const std::string& expected_manifest, c
   return differences;
 }
 
-namespace {
-
-// An exclusive flock(2) on a file beside the cache, held while the cache is checked and built:
-// parallel commands (shards of one experiment) build it once and the others wait.
-class CacheLock {
- public:
-  explicit CacheLock(const fs::path& root) {
-    if (root.has_parent_path()) fs::create_directories(root.parent_path());
-    const std::string path = root.string() + ".lock";
-    fd_ = ::open(path.c_str(), O_CREAT | O_RDWR, 0644);
-    if (fd_ < 0 || ::flock(fd_, LOCK_EX) != 0) {
-      throw std::runtime_error("cannot lock " + path);
-    }
-  }
-  ~CacheLock() {
-    ::flock(fd_, LOCK_UN);
+SuiteCacheLock::SuiteCacheLock(const fs::path& root_in) {
+  // A file beside the cache: parallel commands (shards of one experiment) build it once and the
+  // others wait.
+  const fs::path root = WithoutTrailingSeparator(root_in);
+  if (root.has_parent_path()) fs::create_directories(root.parent_path());
+  const std::string path = root.string() + ".lock";
+  fd_ = ::open(path.c_str(), O_CREAT | O_RDWR | O_CLOEXEC, 0644);
+  if (fd_ < 0) throw std::runtime_error("cannot open " + path);
+  if (::flock(fd_, LOCK_EX) != 0) {
     ::close(fd_);
+    throw std::runtime_error("cannot lock " + path);
   }
-  CacheLock(const CacheLock&) = delete;
-  CacheLock& operator=(const CacheLock&) = delete;
+}
 
- private:
-  int fd_ = -1;
-};
+SuiteCacheLock::~SuiteCacheLock() {
+  ::flock(fd_, LOCK_UN);
+  ::close(fd_);
+}
 
-}  // namespace
-
-void EnsureSuite(const fs::path& root, const fs::path& expected_manifest,
+void EnsureSuite(const fs::path& root_in, const fs::path& expected_manifest,
                  const SuiteParams& params) {
+  const fs::path root = WithoutTrailingSeparator(root_in);
   const std::string manifest = ReadText(expected_manifest);
   const std::string stamp = fmt::format("{:016x}\n", StableHash(manifest));
-  const CacheLock lock(root);
+  const SuiteCacheLock lock(root);
   if (fs::exists(root / "BUILT") && ReadText(root / "BUILT") == stamp) return;
   BuildSuite(root, params);
   const std::vector<std::string> differences = CompareManifest(manifest, root);

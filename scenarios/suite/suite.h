@@ -7,15 +7,19 @@
 //     right curves (radius 500 m and up) and straight roads, 2 and 3 main lanes, lane widths
 //     3.5-3.75 m, ramps joining at different angles, two with an exit close behind the entry
 //     (weaving). Four are dev, four test.
-//   4 regimes (SuiteRegimes): free flow, dense (about 1,800 veh/h/lane demand), congested
-//     stop-and-go (a downstream bottleneck, 0-60 km/h with waves), heavy-vehicle platoons
-//     (18 % trucks in the right lane, in platoons of 2-4). Ramp flows 400-800 veh/h.
+//   4 regimes (SuiteRegimes): free flow (600 veh/h per main lane); dense (1,600 veh/h per main
+//     lane plus 600 from the ramp: about 1,900 veh/h/lane past the entry of a two-lane road,
+//     close to capacity); congested stop-and-go (1,800 veh/h per lane against a bottleneck past
+//     the map whose desired speed oscillates between 1 and 13 m/s: queues and waves, 0 to about
+//     57 km/h at the merge); heavy-vehicle platoons (18 % trucks in the right lane, in platoons
+//     of 2-4). Ramp flows 400-700 veh/h.
 //   One recording per (location, regime): recording id 100 + 4 * location + regime, 120 s at
 //     25 Hz (synthetic/suite_traffic.h, written through the drone pipeline of
 //     synthetic/track_writer.h).
 //
 // Every merge the miner (mining/merge_miner.h) finds is a scenario named
-// <location>_<regime>_t<track>, with the labels location, regime, tier, split, and the
+// L<location id>_<regime>_t<track> (e.g. L14_congested_t37), with the labels location, regime,
+// tier, split, and the
 // difficulty features in its YAML and in index.csv (mining columns + site, regime, split,
 // difficulty, tier). Difficulty (SuiteDifficulty): points for
 //   target-lane density   >= 20 veh/km: 1, >= 40: 2
@@ -84,7 +88,8 @@ struct GeneratedSuiteRecording {
   double mean_urgency = 0.0;  ///< of those lane changes (suite_traffic.h)
 };
 /// Generates one recording of the suite and writes it to dataset_root/data (its map must be
-/// written separately, WriteSuiteMaps). Attempt k seeds std::seed_seq{seed, recording_id, k};
+/// written separately, WriteSuiteMaps). Attempt k seeds std::seed_seq{seed & 0xffffffff,
+/// seed >> 32, recording_id, k};
 /// attempts whose simulation has overlapping boxes are discarded. Throws
 /// synthetic::GenerationError when all params.max_attempts fail.
 GeneratedSuiteRecording GenerateSuiteRecording(const SuiteRecording& recording,
@@ -108,7 +113,8 @@ SuiteBuildResult BuildSuite(const std::filesystem::path& root, const SuiteParams
 /// 64-bit FNV-1a (StableHash) of a file's bytes, read in chunks.
 std::uint64_t HashFile(const std::filesystem::path& file);
 /// "HASH SIZE PATH" lines (16 hex digits, bytes, path relative to root with '/'), sorted by
-/// path, for every regular file below root except manifest.txt and BUILT.
+/// path, for every regular file below root except manifest.txt, BUILT and leftovers of an
+/// interrupted write (*.tmp) or lock (*.lock).
 std::string ManifestText(const std::filesystem::path& root);
 /// The differences between a manifest and the files below root (empty: identical).
 std::vector<std::string> CompareManifest(const std::string& expected_manifest,
@@ -120,5 +126,18 @@ std::vector<std::string> CompareManifest(const std::string& expected_manifest,
 /// naming the first differing files when the generated suite is not the committed one.
 void EnsureSuite(const std::filesystem::path& root, const std::filesystem::path& expected_manifest,
                  const SuiteParams& params = {});
+
+/// The exclusive lock EnsureSuite holds on root + ".lock" (a file beside the cache folder), for
+/// other writers of a cache (generate_suite). Throws std::runtime_error if it cannot be taken.
+class SuiteCacheLock {
+ public:
+  explicit SuiteCacheLock(const std::filesystem::path& root);
+  ~SuiteCacheLock();
+  SuiteCacheLock(const SuiteCacheLock&) = delete;
+  SuiteCacheLock& operator=(const SuiteCacheLock&) = delete;
+
+ private:
+  int fd_ = -1;
+};
 
 }  // namespace merge::suite

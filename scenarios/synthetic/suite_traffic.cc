@@ -38,13 +38,21 @@ double SuiteTraffic::StopStation() const {
   return p.taper_start;
 }
 
+double SuiteTraffic::MinimumGap(const MergerTraits& traits, double urgency) {
+  return traits.g_min * (1.0 - 0.6 * urgency);  // at the lane's end: 0.8-1.6 m
+}
+
 double SuiteTraffic::Urgency(double s) const {
   const double length = StopStation() - loc_.params().accel_start;
   return std::clamp(1.0 - (StopStation() - s) / length, 0.0, 1.0);
 }
 
 Driver SuiteTraffic::MainDriver(Corridor lane, bool truck) {
-  if (truck) return SampleTruck(rng_);
+  if (truck) {
+    Driver d = SampleTruck(rng_);
+    d.coop_decel *= regime_.coop_scale;
+    return d;
+  }
   Driver d = SampleCar(rng_);
   const double bonus = lane == Corridor::kLeftMain ? 2.0 : lane == Corridor::kMiddleMain ? 1.0 : 0.0;
   d.idm.v_des = ClampedNormal(rng_, regime_.car_speed + bonus, 3.0, 22.0, 42.0);
@@ -54,7 +62,7 @@ Driver SuiteTraffic::MainDriver(Corridor lane, bool truck) {
 
 void SuiteTraffic::Prefill() {
   // Each main lane from downstream to upstream at the regime's spacing (flow / speed, at least
-  // a safe following distance), jittered; the ramp likewise up to the acceleration lane.
+  // a safe following distance), jittered. The ramp fills during the warm-up.
   const LocationParams& lp = loc_.params();
   const std::vector<Corridor>& lanes = loc_.main_lanes();
   for (std::size_t i = 0; i < lanes.size(); ++i) {
@@ -91,8 +99,12 @@ void SuiteTraffic::Spawn(double t) {
       if (platoon_left_[i] > 0) {
         truck = true;
       } else {
-        const double mean_platoon = 0.5 * (regime_.platoon_min + regime_.platoon_max);
-        truck = Uniform01(rng_) < regime_.truck_share / mean_platoon;
+        // A platoon starts with probability p per arrival; with m trucks per platoon on
+        // average the share of trucks is p m / (1 - p + p m), which is truck_share for:
+        const double m = 0.5 * (regime_.platoon_min + regime_.platoon_max);
+        const double share = regime_.truck_share;
+        const double p = share / (m - share * (m - 1.0));
+        truck = Uniform01(rng_) < p;
         if (truck) {
           platoon_left_[i] = regime_.platoon_min +
                              static_cast<int>(Uniform01(rng_) *
@@ -177,7 +189,8 @@ double SuiteTraffic::CarFollowing(const Agent& a, const Snapshot& snap, double t
     if (a.s > lp.accel_start) {
       const Neighbour lead = Ahead(snap, pos, Bit(Corridor::kRightMain));
       const MergerTraits& traits = traits_[a.uid];
-      const double need = std::max(traits.g_min, traits.t_lead * self.v * (1.0 - 0.7 * Urgency(a.s)));
+      const double u = Urgency(a.s);
+      const double need = std::max(MinimumGap(traits, u), traits.t_lead * self.v * (1.0 - 0.7 * u));
       if (lead.pos >= 0 && lead.gap + (lead.v - self.v) < need) {
         IdmParams virtual_leader = idm;
         virtual_leader.tau = 0.6 * idm.tau;
@@ -214,7 +227,7 @@ void SuiteTraffic::MergerDecisions(const Snapshot& snap, double t) {
     const MergerTraits& traits = traits_[a.uid];
     const double u = Urgency(a.s);
     const double shrink = 1.0 - 0.7 * u;
-    const double g_min = traits.g_min * (1.0 - 0.6 * u);  // at the lane's end: 1-2 m
+    const double g_min = MinimumGap(traits, u);
     const double v = a.v;
     // At low speed the lateral profile advances with the speed (TrafficCore::Integrate).
     const double T = a.drv.lc_duration;
@@ -224,7 +237,7 @@ void SuiteTraffic::MergerDecisions(const Snapshot& snap, double t) {
     // (the lane is then still 2.25 m wide at 3.75 m).
     const double taper = lp.taper_end - lp.taper_start;
     if ((v < 1.0 && u < 0.9) || a.s + 0.5 * a.length > lp.taper_start + 0.1 * taper ||
-        a.s + 0.5 * v * T > lp.taper_start + 0.4 * taper) {
+        a.s + 0.5 * std::max(v, kLateralFullSpeed) * T > lp.taper_start + 0.4 * taper) {
       continue;
     }
     const Neighbour lead = Ahead(snap, pos, Bit(Corridor::kRightMain));
@@ -256,7 +269,10 @@ void SuiteTraffic::ExitDecisions(const Snapshot& snap, double t) {
   const LocationParams& lp = loc_.params();
   for (Agent& a : agents_) {
     if (!a.alive || !a.exits || a.in_lc || a.lane != Corridor::kRightMain) continue;
-    if (a.s < lp.exit_start + lp.exit_taper || a.s > lp.exit_diverge() - 40.0) continue;
+    if (a.s < lp.exit_start + lp.exit_taper) continue;
+    // The change ends before the exit ramp bends away from the main lane.
+    const double T = std::clamp(a.drv.lc_duration * 0.8, 3.0, 4.5);
+    if (a.s + std::max(a.v, kLateralFullSpeed) * T > lp.exit_diverge() - 5.0) continue;
     const int pos = snap.Pos(a.uid);
     if (pos < 0) continue;
     const Neighbour lead = Ahead(snap, pos, Bit(Corridor::kExit));
@@ -264,7 +280,7 @@ void SuiteTraffic::ExitDecisions(const Snapshot& snap, double t) {
     if (lead.pos >= 0 && lead.gap < 5.0 + 0.3 * a.v) continue;
     if (lag.pos >= 0 && lag.gap < 5.0 + 0.5 * lag.v) continue;
     a.indicator = true;
-    StartLaneChange(a, Corridor::kExit, std::clamp(a.drv.lc_duration * 0.8, 3.0, 4.5), t);
+    StartLaneChange(a, Corridor::kExit, T, t);
   }
 }
 

@@ -4,9 +4,10 @@
 //
 // Background: every main lane is filled at the start at the regime's flow and speed (so that no
 // long warm-up is needed) and fed at the upstream end by a shifted exponential arrival process;
-// drivers are the traffic core's IDM / MOBIL drivers (trucks only in the right lane, in platoons
-// of the regime's size); right-lane drivers anticipate a merger ahead (an incentive to move left)
-// and yield to a signalling one when it costs at most their coop_decel. With an exit, a share of
+// drivers are the traffic core's IDM / MOBIL drivers (trucks enter in the right lane, in platoons
+// of the regime's size, and keep out of the left lane of three); right-lane drivers anticipate a
+// merger ahead (an incentive to move left) and yield to a signalling one within 50 m ahead that
+// is not more than 5 m/s slower than they are, when that costs at most their coop_decel. With an exit, a share of
 // right-lane drivers moves into the deceleration lane and leaves. Stop-and-go: past the end of
 // the map a bottleneck imposes a desired speed oscillating around a low mean, so queues and waves
 // run back through the merge zone.
@@ -15,7 +16,7 @@
 // acceleration lane each adapts its speed to the target lane (desired speed: the target-lane
 // traffic alongside + 2 m/s, capped by its own), signals, and changes lanes at the first gap its
 // gap-acceptance rule accepts; if none comes it stops at the end of the parallel part and waits
-// (right-lane drivers yield to it there).
+// (right-lane drivers slower than 5 m/s yield to it there).
 // The rule (a forced-merging model: critical gaps that shrink as the lane runs out, cf. Kita
 // 1999, Hidas 2005, Marczak et al. 2013): with urgency u = 1 - (lane left to the stop point) /
 // (its length from accel_start), in [0, 1],
@@ -24,7 +25,8 @@
 //   lag:   g_lag + (v - v_lag) * 1 s >= max(g_min', T_lag v_lag (1 - 0.7 u)) and the follower's
 //          IDM braking behind the merger >= -(1.5 + 1.5 u) m/s^2;
 //   room:  the car stays inside the narrowing taper: the change starts with the front at most a
-//          tenth into the taper and crosses the boundary (its midpoint) before 40 % of it;
+//          tenth into the taper and crosses the boundary (its midpoint, reached after T/2 at
+//          max(v, 8 m/s): slower, the lateral profile slows down too) before 40 % of it;
 //   speed: a driver creeping below 1 m/s waits unless it stands at the lane's end (u >= 0.9);
 // with both bumper gaps >= g_min' = g_min (1 - 0.6 u), per-driver T_lead in [0.4, 1.0] s, T_lag
 // in [0.5, 1.2] s, g_min in [2, 4] m: short gaps
@@ -90,9 +92,11 @@ class SuiteTraffic : public TrafficCore {
     double t_lead = 0.9, t_lag = 1.0, g_min = 3.0;
   };
   double Time(long step) const { return t0_ + static_cast<double>(step) * dt_; }
-  /// The station where a waiting merger's front stops (the middle of the taper).
+  /// The station where a waiting merger's front stops (the end of the parallel part).
   double StopStation() const;
   double Urgency(double s) const;
+  /// g_min' of the gap-acceptance rule: the smallest bumper gap accepted at this urgency.
+  static double MinimumGap(const MergerTraits& traits, double urgency);
   void Prefill();
   void Spawn(double t);
   Driver MainDriver(Corridor lane, bool truck);
@@ -100,7 +104,8 @@ class SuiteTraffic : public TrafficCore {
   void MergerDecisions(const Snapshot& snap, double t);
   void ExitDecisions(const Snapshot& snap, double t);
   void MobilDecisions(const Snapshot& snap, double t);
-  /// MOBIL accelerations for a change of `a` into `target` (nullopt if a neighbour is too close).
+  /// MOBIL's decision for a change of `a` into `target`; false if a neighbour there is closer
+  /// than 2 m (no decision).
   bool Mobil(const Agent& a, const Snapshot& snap, int pos, Corridor target, Side side,
              MobilDecision* decision) const;
 

@@ -223,6 +223,12 @@ WrittenTracks WriteTracks(const SyntheticLocation& location, const std::vector<A
     const std::vector<double> ys = RtsSmooth(my, dt, r, 0.5);
     const std::vector<double> vx = Differentiate(xs, dt), vy = Differentiate(ys, dt);
     const std::vector<double> ax = Differentiate(vx, dt), ay = Differentiate(vy, dt);
+    // Unwrapped before averaging, so that a heading near +-pi averages to itself (a no-op for
+    // headings that never wrap, as at the paper location).
+    for (std::size_t k = 1; k < n; ++k) {
+      const double step = yaw[k] - yaw[k - 1];
+      if (std::abs(step) > kPi) yaw[k] -= 2.0 * kPi * std::round(step / (2.0 * kPi));
+    }
     const std::vector<double> heading = CentredMovingAverage(yaw, 8);
     std::vector<double> hint_p(kNumCorridors, -1.0);
     double traveled = 0.0;
@@ -286,6 +292,12 @@ WrittenTracks WriteTracks(const SyntheticLocation& location, const std::vector<A
   std::vector<std::vector<std::pair<int, int>>> by_frame(num_frames);  // (track, row)
   for (const TrackData& td : tracks) {
     for (std::size_t k = 0; k < td.rows.size(); ++k) {
+      if (td.rows[k].frame < 0 || td.rows[k].frame >= num_frames) {
+        throw GenerationError(fmt::format("synthetic recording {}: track {} has frame {} outside "
+                                          "the recording's {} frames",
+                                          params.recording_id, td.track_id, td.rows[k].frame,
+                                          num_frames));
+      }
       by_frame[td.rows[k].frame].emplace_back(td.track_id, static_cast<int>(k));
     }
   }

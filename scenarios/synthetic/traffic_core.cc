@@ -185,11 +185,7 @@ void TrafficCore::StartLaneChange(Agent& a, Corridor to, double duration, double
 }
 
 void TrafficCore::Integrate(Agent& a, double t) {
-  // Below kLateralFullSpeed a lane change's lateral profile advances in proportion to the speed
-  // (its clock is held back) and the lateral wander in proportion below kWanderFullSpeed: a car
-  // cannot move sideways on the spot. Above both (every vehicle of the paper scenarios) they run
-  // on time.
-  constexpr double kLateralFullSpeed = 8.0, kWanderFullSpeed = 2.0;  // [m/s]
+  // A car cannot move sideways on the spot (traffic_core.h: kLateralFullSpeed, kWanderFullSpeed).
   if (a.in_lc && a.v < kLateralFullSpeed) a.lc_t0 += dt_ * (1.0 - a.v / kLateralFullSpeed);
   const double v_new = std::max(0.0, a.v + a.a * dt_);
   const double travelled = a.v + a.a * dt_ < 0.0 && a.a < 0.0
@@ -251,8 +247,9 @@ void TrafficCore::CheckCollisions(double t) {
   for (const Agent& a : agents_) {
     if (a.alive) order.push_back(a.uid);
   }
-  std::sort(order.begin(), order.end(),
-            [&](int x, int y) { return agents_[x].s < agents_[y].s; });
+  std::sort(order.begin(), order.end(), [&](int x, int y) {
+    return agents_[x].s != agents_[y].s ? agents_[x].s < agents_[y].s : x < y;
+  });
   auto box = [&](const Agent& a) {
     return OrientedBox{loc_.ToGlobal(a.s, a.d), a.yaw, a.length, a.width};
   };

@@ -20,6 +20,11 @@
 namespace merge::synthetic {
 
 inline constexpr double kInf = std::numeric_limits<double>::infinity();
+/// Below this speed a lane change's lateral profile advances in proportion to the speed (its
+/// clock is held back), so that no vehicle moves sideways on the spot [m/s].
+inline constexpr double kLateralFullSpeed = 8.0;
+/// Below this speed the lateral wander within the lane advances in proportion to it [m/s].
+inline constexpr double kWanderFullSpeed = 2.0;
 
 /// Thrown when two vehicles' boxes overlap in the simulation or in the written frames, or when no
 /// attempt meets a scenario's criteria.
@@ -149,6 +154,9 @@ class TrafficCore {
                 bool merger, double s_at);
   void StartLaneChange(Agent& a, Corridor to, double duration, double t);
   /// Advances one step of the agent's longitudinal state, lateral profile, noise and wander.
+  /// Slow vehicles move sideways in proportion to their speed (kLateralFullSpeed,
+  /// kWanderFullSpeed) and turn by at most 0.2 rad per metre driven; above walking speed and
+  /// 8 m/s (every vehicle of the paper scenarios) neither applies.
   void Integrate(Agent& a, double t);
   /// Throws GenerationError if two boxes overlap; tracks the minimum separation.
   void CheckCollisions(double t);

@@ -2,8 +2,8 @@
 // locations x 4 traffic regimes as ExiD-format recordings, every merge in them a scenario with
 // its tier, index.csv and manifest.txt.
 //
-//   generate_suite [--out cache/suite] [--check configs/suite/manifest.txt]
-//                  [--write-manifest configs/suite/manifest.txt] [--threads N]
+//   generate_suite [--out cache/suite] [--check configs/suite/manifest.txt] [--threads N]
+//   generate_suite --write-manifest configs/suite/manifest.txt   (after a deliberate change)
 
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
@@ -32,6 +32,13 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   params.progress = [](const std::string& line) { fmt::print(stderr, "{}\n", line); };
   try {
+    if (!check.empty() && !write_manifest.empty() &&
+        fs::weakly_canonical(check) == fs::weakly_canonical(write_manifest)) {
+      throw std::runtime_error("--check and --write-manifest name the same file; the check "
+                               "would compare the new manifest with itself");
+    }
+    // The lock the experiments' first use takes (scenarios/suite/suite.h).
+    const merge::suite::SuiteCacheLock lock(out);
     const merge::suite::SuiteBuildResult result = merge::suite::BuildSuite(out, params);
     fmt::print("{} recordings, {} ramp tracks, {} scenarios in {:.1f} s -> {}\n",
                result.recordings, result.ramp_tracks, result.scenarios, result.seconds,
@@ -40,10 +47,6 @@ int main(int argc, char** argv) {
       fmt::print("  skipped {:<24} {}\n",
                  merge::mining::ToString(static_cast<merge::mining::SkipReason>(r)),
                  result.skipped[r]);
-    }
-    if (!write_manifest.empty()) {
-      fs::copy_file(fs::path(out) / "manifest.txt", write_manifest,
-                    fs::copy_options::overwrite_existing);
     }
     if (!check.empty()) {
       std::ifstream in(check, std::ios::binary);
@@ -58,6 +61,10 @@ int main(int argc, char** argv) {
         return 1;
       }
       fmt::print("every file matches {}\n", check);
+    }
+    if (!write_manifest.empty()) {
+      fs::copy_file(fs::path(out) / "manifest.txt", write_manifest,
+                    fs::copy_options::overwrite_existing);
     }
   } catch (const std::exception& e) {
     fmt::print(stderr, "generate_suite: {}\n", e.what());

@@ -59,7 +59,7 @@ std::map<std::string, std::string> ManifestEntries(const std::string& text,
 
 TEST(SuiteLocationsTest, CoverTheLayoutsTheSuitePromises) {
   const std::vector<SuiteLocation>& locations = SuiteLocations();
-  ASSERT_GE(locations.size(), 8u);
+  ASSERT_EQ(locations.size(), 8u);
   std::set<int> lane_counts;
   bool left = false, right = false, straight = false, exit = false;
   std::set<double> ramp_slopes;
@@ -89,12 +89,26 @@ TEST(SuiteLocationsTest, CoverTheLayoutsTheSuitePromises) {
   EXPECT_GE(ramp_slopes.size(), 4u) << "ramps joining at different angles";
   EXPECT_EQ(splits["dev"], 4);
   EXPECT_EQ(splits["test"], 4);
+  // The regimes as suite.h documents them.
   const std::vector<synthetic::TrafficRegime>& regimes = SuiteRegimes();
   ASSERT_EQ(regimes.size(), 4u);
+  std::map<std::string, const synthetic::TrafficRegime*> by_name;
   for (const auto& r : regimes) {
-    EXPECT_GE(r.ramp_flow, 300.0) << r.name;
-    EXPECT_LE(r.ramp_flow, 900.0) << r.name;
+    by_name[r.name] = &r;
+    EXPECT_GE(r.ramp_flow, 400.0) << r.name;
+    EXPECT_LE(r.ramp_flow, 700.0) << r.name;
   }
+  ASSERT_EQ(by_name.size(), 4u);
+  EXPECT_EQ(by_name.at("free")->lane_flow, 600.0);
+  EXPECT_EQ(by_name.at("dense")->lane_flow, 1600.0);
+  EXPECT_EQ(by_name.at("dense")->ramp_flow, 600.0);
+  EXPECT_EQ(by_name.at("congested")->lane_flow, 1800.0);
+  EXPECT_GT(by_name.at("congested")->bottleneck_speed, 0.0);
+  EXPECT_EQ(by_name.at("congested")->bottleneck_speed -
+                by_name.at("congested")->bottleneck_amplitude, 1.0);
+  EXPECT_EQ(by_name.at("trucks")->truck_share, 0.18);
+  EXPECT_EQ(by_name.at("trucks")->platoon_min, 2);
+  EXPECT_EQ(by_name.at("trucks")->platoon_max, 4);
   EXPECT_EQ(SuiteRecordings().size(), locations.size() * regimes.size());
 }
 
@@ -119,7 +133,9 @@ TEST(SuiteLocationsTest, MapsReadBackWithTheirLanes) {
     // Main lanes, the ramp, the shoulders (one upstream, one downstream) and the exit.
     const int expected = l.params.num_main_lanes + 1 + 2 + (l.params.has_exit() ? 1 : 0);
     EXPECT_EQ(road.num_lanes(), expected) << l.params.location_name;
-    EXPECT_TRUE(location.Has(Corridor::kMiddleMain) == (l.params.num_main_lanes == 3));
+    if (!location.Has(Corridor::kExit)) {
+      EXPECT_THROW(location.lane(Corridor::kExit), std::out_of_range) << l.params.location_name;
+    }
     // The right main lane's centre, half a lane left of the reference line, is shorter by
     // (lane_width / 2) x the angle turned (longer in a right curve).
     const Lane& right = location.lane(Corridor::kRightMain);
@@ -200,6 +216,7 @@ TEST(SuiteGenerationTest, ManifestComparisonNamesEveryDifference) {
   EnsureSuite(root, manifest_file);
   EXPECT_FALSE(fs::exists(root / "dataset"));
   fs::remove_all(root);
+  fs::remove(root.string() + ".lock");
 }
 
 mining::MergeRecord Merge(double density, double front, double rear, double accel_left,
@@ -228,7 +245,16 @@ TEST(SuiteDifficultyTest, PointsAndTiersFollowTheDocumentedThresholds) {
   EXPECT_EQ(SuiteDifficulty(Merge(5, 80, 90, -1, 250, 25, 24)).points, 2);
   EXPECT_EQ(SuiteDifficulty(Merge(5, 80, 90, 200, 250, 29, 25)).points, 1);
   EXPECT_EQ(SuiteDifficulty(Merge(5, 80, 90, 200, 250, 17, 25)).points, 2);
+  // Exactly at a threshold: the documented side (>= for density and speed difference, < for the
+  // gap and the lane left).
+  EXPECT_EQ(SuiteDifficulty(Merge(19.999, 80, 90, 200, 250, 25, 24)).points, 0);
+  EXPECT_EQ(SuiteDifficulty(Merge(5, 25, 12, 200, 250, 25, 24)).points, 1);
+  EXPECT_EQ(SuiteDifficulty(Merge(5, 80, 90, 125, 250, 25, 24)).points, 0);
+  EXPECT_EQ(SuiteDifficulty(Merge(5, 80, 90, 0, 250, 25, 24)).points, 1);
+  EXPECT_EQ(SuiteDifficulty(Merge(5, 80, 90, 200, 250, 28, 24)).points, 1);
+  EXPECT_EQ(SuiteDifficulty(Merge(5, 80, 90, 200, 250, 32, 24)).points, 2);
   // Tiers: 0-2 easy, 3-4 medium, 5+ hard.
+  EXPECT_EQ(SuiteDifficulty(Merge(40, 80, 90, 200, 250, 25, 24)).tier, "easy");     // 2
   EXPECT_EQ(SuiteDifficulty(Merge(40, 20, 90, 200, 250, 25, 24)).tier, "medium");   // 3
   EXPECT_EQ(SuiteDifficulty(Merge(40, 10, 90, 200, 250, 25, 24)).tier, "medium");   // 4
   EXPECT_EQ(SuiteDifficulty(Merge(40, 10, 90, 100, 250, 25, 24)).tier, "hard");     // 5
