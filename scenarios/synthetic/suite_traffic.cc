@@ -309,23 +309,7 @@ bool SuiteTraffic::Mobil(const Agent& a, const Snapshot& snap, int pos, Corridor
       }
     }
   }
-  acc.self_after = Idm(a, self.v, new_lead);
-  if (new_follower.pos >= 0) {
-    const Agent& f = agents_[snap.snaps[new_follower.pos].agent];
-    const double vf = snap.snaps[new_follower.pos].v;
-    Neighbour f_lead = new_lead;
-    if (f_lead.pos >= 0) f_lead.gap = new_lead.gap + new_follower.gap + self.length;
-    acc.new_follower_now = Idm(f, vf, f_lead);
-    acc.new_follower_after = IdmAcceleration(vf, self.v, new_follower.gap, f.drv.idm);
-  }
-  if (old_follower.pos >= 0) {
-    const Agent& o = agents_[snap.snaps[old_follower.pos].agent];
-    const double vo = snap.snaps[old_follower.pos].v;
-    acc.old_follower_now = IdmAcceleration(vo, self.v, old_follower.gap, o.drv.idm);
-    Neighbour o_lead = lead;
-    if (o_lead.pos >= 0) o_lead.gap = lead.gap + old_follower.gap + self.length;
-    acc.old_follower_after = Idm(o, vo, o_lead);
-  }
+  MobilChangeTerms(a, snap, pos, lead, old_follower, new_lead, new_follower, &acc);
   *decision = EvaluateMobil(acc, side, a.drv.mobil);
   return true;
 }

@@ -148,6 +148,12 @@ class TrafficCore {
   }
   double FollowLeaders(const Agent& a, const Snapshot& snap, int pos,
                        const IdmParams& idm) const;
+  /// MOBIL's accelerations of a change of `a` (at snapshot position pos) that do not depend on
+  /// the scenario: self_after behind the new leader and the new and old followers' now / after
+  /// (acc->self_now is the caller's).
+  void MobilChangeTerms(const Agent& a, const Snapshot& snap, int pos, const Neighbour& lead,
+                        const Neighbour& old_follower, const Neighbour& new_lead,
+                        const Neighbour& new_follower, MobilAccelerations* acc) const;
   /// Adds a vehicle at station s_at of `lane` if the gap to the vehicle ahead allows speed v
   /// (reduced to the leader's + 1 m/s when it is near); returns false when it does not fit.
   bool TrySpawn(Corridor lane, const Driver& drv, bool truck, double v, double t, bool key,

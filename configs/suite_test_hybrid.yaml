@@ -1,0 +1,46 @@
+# The suite's test split with hybrid traffic: every other vehicle replays its recording until the ego
+# comes within 50 m, then drives by IDM/MOBIL from its recorded state (scenarios/traffic_model.h),
+# so followers react to the ego (replay cannot: a replayed follower drives into an ego that is
+# slower than the human it replaced). Otherwise as suite_test.yaml.
+name: suite_test_hybrid
+seed: 1
+runs: 3
+control_period_s: 1.0
+sensing_range_m: 200
+v_des_mps: 27.8
+observation_noise:
+  position_variance: 0.01
+  velocity_variance: 0.01
+  heading_variance: 0.0
+vehicle_limits:
+  a_min_mps2: -4.0
+  a_max_mps2: 2.0
+  dtheta_max_deg: 5.0
+write_traces: false              # a suite's traces are gigabytes; rerun a scenario with traces to look at it
+traffic: {mode: hybrid, interaction_distance_m: 50}   # replay until the ego comes within 50 m, then IDM/MOBIL
+suite:
+  cache: ../cache/suite
+  manifest: suite/manifest.txt
+scenarios:
+  - {index: ../cache/suite/scenarios/index.csv, where: 'split == "test"'}
+tables:
+  columns: [success, at_fault, not_merged, merge_time, min_ttc, plan_p95]
+  ci: true
+planners:
+  - name: human                  # the recorded merging vehicle, replayed
+    label: Human
+    type: human
+  - name: idm_mobil
+    label: IDM/MOBIL
+    type: idm_mobil
+    control_period_s: 0.1
+  - name: pomdp_abt
+    label: POMDP-ABT
+    type: pomdp_abt
+  - name: mpc
+    label: MPC
+    type: mpc
+    control_period_s: 0.5
+  - name: ompl_sst
+    label: OMPL SST
+    type: ompl_sst
