@@ -22,6 +22,7 @@ const char* ToString(TerminationReason reason) {
     case TerminationReason::kCollision: return "collision";
     case TerminationReason::kOffRoad: return "off_road";
     case TerminationReason::kPlannerError: return "planner_error";
+    case TerminationReason::kLeftMap: return "left_map";
   }
   return "unknown";
 }
@@ -176,6 +177,13 @@ std::shared_ptr<LoadedScenario> LoadedScenarioBuilder::Build(const ScenarioSpec&
         sum / static_cast<double>(range.size());
   }
   return scenario;
+}
+
+bool LaneEndsAtMapEdge(const Road& road, int lane) {
+  // A taper ends at (nearly) zero width; a lane cut by the map's edge at its full width.
+  constexpr double kFullWidth = 2.5;  // [m]
+  const Lane& l = road.lane(lane);
+  return road.attributes(lane).ends && l.Width(l.length()) >= kFullWidth;
 }
 
 std::shared_ptr<const LoadedScenario> LoadedScenario::Load(const ScenarioSpec& spec) {
@@ -375,6 +383,12 @@ SimulationTrace RunClosedLoop(const LoadedScenario& scenario, const SimulationSe
     }
     const bool out_of_lane_end = road.attributes(ego.lane).ends &&
                                  ego.p >= road.lane(ego.lane).length() - 1e-6;
+    if (out_of_lane_end && LaneEndsAtMapEdge(road, ego.lane)) {
+      if (trace.termination == TerminationReason::kDuration) {
+        trace.termination = TerminationReason::kLeftMap;
+      }
+      return trace;
+    }
     if (out_of_lane_end ||
         CheckRoadBounds(road, ego, now.dtheta, length, width) != RoadBound::kInside) {
       if (trace.termination == TerminationReason::kDuration) {

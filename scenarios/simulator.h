@@ -55,6 +55,11 @@ struct SimulationSettings {
   bool ego_absent = false;
 };
 
+/// Whether `lane` ends at the edge of the map at full width (at least 2.5 m wide at its end, as a
+/// main lane cut by the recorded area is), rather than in a taper. Driving past such an end ends a
+/// run as TerminationReason::kLeftMap, not as off-road.
+bool LaneEndsAtMapEdge(const Road& road, int lane);
+
 /// The recordings that scenarios are built from, read once while consecutive scenarios use the
 /// same one (a suite's scenarios come in recording order; a recording of a dense location is
 /// hundreds of megabytes). Holds the last recording read.

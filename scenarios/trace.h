@@ -62,7 +62,10 @@ struct PlanCall {
 };
 
 /// How a run ended.
-enum class TerminationReason { kDuration, kCollision, kOffRoad, kPlannerError };
+/// kLeftMap: the ego drove past the end of a lane that ends at the edge of the map at full width
+/// (the road goes on beyond the recorded area; a lane that ends in a taper is kOffRoad). The run
+/// ends there as it would at the scenario's end.
+enum class TerminationReason { kDuration, kCollision, kOffRoad, kPlannerError, kLeftMap };
 const char* ToString(TerminationReason reason);
 
 struct CollisionEvent {

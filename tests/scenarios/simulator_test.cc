@@ -47,6 +47,27 @@ TEST(SimulatorTest, RecordedHumanMergesWithoutCollision) {
   }
 }
 
+TEST(SimulatorTest, MainLanesEndAtTheMapEdgeAndTheRampInATaper) {
+  // Past the end of a main lane the ego has left the recorded area (run over, not off-road);
+  // past the end of the acceleration lane's taper it is off the road.
+  const auto scenario = Scenario(1);
+  const Road& road = scenario->road();
+  int map_edges = 0, tapers = 0;
+  for (int lane = 0; lane < road.num_lanes(); ++lane) {
+    if (!road.attributes(lane).ends) continue;
+    if (road.attributes(lane).is_onramp) {
+      EXPECT_FALSE(LaneEndsAtMapEdge(road, lane)) << "lane " << lane;
+      ++tapers;
+    } else if (!road.attributes(lane).is_shoulder) {
+      EXPECT_TRUE(LaneEndsAtMapEdge(road, lane)) << "lane " << lane;
+      ++map_edges;
+    }
+  }
+  EXPECT_EQ(tapers, 1);
+  EXPECT_EQ(map_edges, 2);
+  EXPECT_EQ(std::string(ToString(TerminationReason::kLeftMap)), "left_map");
+}
+
 TEST(SimulatorTest, InitialStateMatchesTheRecordedTrack) {
   const auto scenario = Scenario(1);
   const EgoState& ego = scenario->initial_ego_state();
