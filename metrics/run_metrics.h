@@ -30,6 +30,8 @@
 // - Outcome priority: planner_error > collision > off_road > merged > not_merged. A run in which
 //   the planner failed is reported as such even if it also collided; a collision or leaving the
 //   road outranks having merged (the episode continues after the merge, so a later crash counts).
+//   A run that ends because the ego drove past the map's edge (termination kLeftMap: a lane that
+//   the recorded area cuts at full width) is judged as one that ran its whole duration.
 
 #include <limits>
 #include <map>
