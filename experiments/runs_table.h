@@ -16,6 +16,8 @@
 #include <string_view>
 #include <vector>
 
+#include "scenarios/file_io.h"  // WriteFileAtomically, used with these tables
+
 namespace merge {
 
 /// runs.csv as read back: the header and the rows as strings, looked up by column name.
@@ -57,7 +59,5 @@ RunsTable ReadRunsCsvTolerant(const std::filesystem::path& file, bool* dropped =
 /// then renamed over `file`).
 void WriteRunsCsv(const RunsTable& table, const std::filesystem::path& file);
 
-/// Writes `text` to `file` atomically (temporary file, then rename).
-void WriteFileAtomically(const std::filesystem::path& file, const std::string& text);
 
 }  // namespace merge

@@ -22,8 +22,9 @@ std::uint64_t Derive(std::uint64_t experiment_seed, std::string_view stream,
 
 }  // namespace
 
-std::uint64_t StableHash(std::string_view text) {
-  std::uint64_t hash = 14695981039346656037ull;
+std::uint64_t StableHash(std::string_view text) { return StableHashAppend(kStableHashStart, text); }
+
+std::uint64_t StableHashAppend(std::uint64_t hash, std::string_view text) {
   for (const char c : text) {
     hash ^= static_cast<unsigned char>(c);
     hash *= 1099511628211ull;

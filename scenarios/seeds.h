@@ -14,6 +14,10 @@ namespace merge {
 
 /// 64-bit FNV-1a of the bytes of `text`.
 std::uint64_t StableHash(std::string_view text);
+/// FNV-1a's offset basis: StableHash(text) == StableHashAppend(kStableHashStart, text).
+inline constexpr std::uint64_t kStableHashStart = 14695981039346656037ull;
+/// FNV-1a continued from `hash` over `text`: the hash of a long input, chunk by chunk.
+std::uint64_t StableHashAppend(std::uint64_t hash, std::string_view text);
 
 /// The observation-noise stream of run `run` of `scenario`.
 std::uint64_t ObservationSeed(std::uint64_t experiment_seed, std::string_view scenario, int run);

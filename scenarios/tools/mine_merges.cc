@@ -21,6 +21,7 @@
 #include <set>
 #include <sstream>
 
+#include "scenarios/file_io.h"
 #include "scenarios/mining/merge_miner.h"
 
 namespace fs = std::filesystem;
@@ -52,16 +53,6 @@ std::vector<int> ParseRecordingList(const std::string& text) {
     }
   }
   return ids;
-}
-
-void WriteFileAtomically(const fs::path& path, const std::string& text) {
-  const fs::path temporary = path.string() + ".tmp";
-  {
-    std::ofstream file(temporary, std::ios::binary | std::ios::trunc);
-    file << text;
-    if (!file) throw std::runtime_error("cannot write " + temporary.string());
-  }
-  fs::rename(temporary, path);
 }
 
 }  // namespace
@@ -131,8 +122,8 @@ int main(int argc, char** argv) {
         const std::string description = fmt::format(
             "mined: recording {}, track {} ({}), lane change after {:.1f} s", merge.recording_id,
             merge.ego_track_id, merge.ego_class, merge.human_merge_time_s);
-        WriteFileAtomically(out_abs / file,
-                            mining::MergeScenarioYaml(merge, name, description, dataset_dir));
+        merge::WriteFileAtomically(out_abs / file,
+                                   mining::MergeScenarioYaml(merge, name, description, dataset_dir));
         index += mining::IndexRow(merge, file) + '\n';
         ++merges;
       }
@@ -148,7 +139,7 @@ int main(int argc, char** argv) {
                    reasons.empty() ? "" : "; skipped:", reasons, elapsed);
       }
     }
-    WriteFileAtomically(out_abs / "index.csv", index);
+    merge::WriteFileAtomically(out_abs / "index.csv", index);
     fmt::print("{} recordings, {} ramp tracks, {} merges -> {}\n", ids.size(), ramp_tracks, merges,
                (out_abs / "index.csv").string());
     for (int r = 0; r < mining::kNumSkipReasons; ++r) {
