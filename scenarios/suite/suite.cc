@@ -17,9 +17,9 @@
 #include <thread>
 
 #include "scenarios/exid_recording.h"
-#include "scenarios/lanelet2_map.h"
-#include "scenarios/road_builder.h"
+#include "scenarios/file_io.h"
 #include "scenarios/seeds.h"
+#include "scenarios/synthetic/sampling.h"
 #include "scenarios/synthetic/track_writer.h"
 
 namespace merge::suite {
@@ -79,18 +79,6 @@ LocationParams MakeLocation(const Layout& l) {
     p.road_length = p.taper_end + 400.0;
   }
   return p;
-}
-
-void WriteFileAtomically(const fs::path& path, const std::string& text) {
-  fs::create_directories(path.parent_path());
-  const fs::path temporary = path.string() + ".tmp";
-  {
-    std::ofstream file(temporary, std::ios::binary | std::ios::trunc);
-    file << text;
-    file.close();
-    if (!file) throw std::runtime_error("cannot write " + temporary.string());
-  }
-  fs::rename(temporary, path);
 }
 
 // "cache/suite/" and "cache/suite" are the same cache (and lock).
@@ -222,12 +210,6 @@ Difficulty SuiteDifficulty(const mining::MergeRecord& m) {
   return d;
 }
 
-namespace {
-
-using RecordingOutcome = GeneratedSuiteRecording;
-
-}  // namespace
-
 void WriteSuiteMaps(const fs::path& dataset) {
   for (const SuiteLocation& location : SuiteLocations()) {
     synthetic::WriteLanelet2Osm(synthetic::SyntheticLocation(location.params),
@@ -240,18 +222,10 @@ GeneratedSuiteRecording GenerateSuiteRecording(const SuiteRecording& spec, const
   const SuiteLocation& location = SuiteLocations()[spec.location];
   const TrafficRegime& regime = SuiteRegimes()[spec.regime];
   const synthetic::SyntheticLocation geometry(location.params);
-  const Lanelet2Map map = ParseLanelet2Map(synthetic::Lanelet2OsmText(geometry),
-                                           location.params.location_name,
-                                           location.params.utm_origin);
-  Road road = BuildRoad(map);
-  const mining::MinerMap miner_map(LoadedRoad{map, std::move(road)});
+  const mining::MinerMap miner_map(synthetic::LoadedRoadOf(geometry));
   std::string reasons;
   for (int attempt = 0; attempt < params.max_attempts; ++attempt) {
-    std::seed_seq seq{static_cast<std::uint32_t>(params.seed & 0xffffffffu),
-                      static_cast<std::uint32_t>(params.seed >> 32),
-                      static_cast<std::uint32_t>(spec.recording_id),
-                      static_cast<std::uint32_t>(attempt)};
-    std::mt19937_64 rng(seq);
+    std::mt19937_64 rng = synthetic::AttemptGenerator(params.seed, spec.recording_id, attempt);
     try {
       synthetic::SuiteRecordingParams sim_params;
       sim_params.recording_id = spec.recording_id;
@@ -265,7 +239,7 @@ GeneratedSuiteRecording GenerateSuiteRecording(const SuiteRecording& spec, const
       synthetic::WrittenTracks written =
           synthetic::WriteTracks(geometry, traffic.agents(), writer, rng);
       WriteRecording(written.recording, dataset / "data", spec.recording_id);
-      RecordingOutcome outcome;
+      GeneratedSuiteRecording outcome;
       outcome.mined = mining::MineRecording(written.recording, miner_map);
       outcome.attempt = attempt;
       for (const synthetic::MergerRecord& m : traffic.mergers()) {
@@ -298,8 +272,9 @@ SuiteBuildResult BuildSuite(const fs::path& root_in, const SuiteParams& params) 
   fs::remove_all(scenarios);
   fs::remove_all(dataset);
   WriteSuiteMaps(dataset);
+  fs::create_directories(scenarios);
   const std::vector<SuiteRecording> recordings = SuiteRecordings();
-  std::vector<RecordingOutcome> outcomes(recordings.size());
+  std::vector<GeneratedSuiteRecording> outcomes(recordings.size());
   std::vector<std::string> errors(recordings.size());
   std::atomic<std::size_t> next{0};
   std::atomic<int> done{0};
@@ -319,7 +294,7 @@ SuiteBuildResult BuildSuite(const fs::path& root_in, const SuiteParams& params) 
           const double eta =
               elapsed / finished * (static_cast<double>(recordings.size()) - finished);
           std::lock_guard<std::mutex> lock(progress_mutex);
-          const RecordingOutcome& o = outcomes[i];
+          const GeneratedSuiteRecording& o = outcomes[i];
           params.progress(fmt::format(
               "suite: {}/{} recordings, {:.0f} s elapsed, ETA {:.0f} s (recording {}: attempt {}, "
               "{} mergers, {} lane changes at mean urgency {:.2f}, {} merges mined)",
@@ -409,15 +384,12 @@ SuiteBuildResult BuildSuite(const fs::path& root_in, const SuiteParams& params) 
 std::uint64_t HashFile(const fs::path& file) {
   std::ifstream in(file, std::ios::binary);
   if (!in) throw std::runtime_error("cannot read " + file.string());
-  std::uint64_t hash = 14695981039346656037ull;  // FNV-1a 64, as StableHash
+  std::uint64_t hash = kStableHashStart;
   std::vector<char> buffer(1 << 20);
   while (in) {
     in.read(buffer.data(), static_cast<std::streamsize>(buffer.size()));
-    const std::streamsize n = in.gcount();
-    for (std::streamsize k = 0; k < n; ++k) {
-      hash ^= static_cast<unsigned char>(buffer[static_cast<std::size_t>(k)]);
-      hash *= 1099511628211ull;
-    }
+    const auto n = static_cast<std::size_t>(in.gcount());
+    hash = StableHashAppend(hash, std::string_view(buffer.data(), n));
   }
   return hash;
 }

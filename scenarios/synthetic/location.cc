@@ -646,6 +646,13 @@ void WriteLanelet2Osm(const SyntheticLocation& location, const std::filesystem::
   if (!out) throw std::runtime_error("WriteLanelet2Osm: cannot write " + path.string());
 }
 
+LoadedRoad LoadedRoadOf(const SyntheticLocation& location) {
+  const LocationParams& p = location.params();
+  Lanelet2Map map = ParseLanelet2Map(Lanelet2OsmText(location), p.location_name, p.utm_origin);
+  Road road = BuildRoad(map);
+  return LoadedRoad{std::move(map), std::move(road)};
+}
+
 std::filesystem::path MapPathIn(const std::filesystem::path& dataset_root,
                                 const LocationParams& params) {
   return dataset_root / "maps" / "lanelet2" /

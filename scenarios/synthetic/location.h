@@ -25,6 +25,7 @@
 
 #include "models/lane.h"
 #include "scenarios/lanelet2_map.h"
+#include "scenarios/road_builder.h"
 
 namespace merge::synthetic {
 
@@ -175,6 +176,9 @@ class SyntheticLocation {
 std::string Lanelet2OsmText(const SyntheticLocation& location);
 /// Writes Lanelet2OsmText to `path` (parent folders created). Throws std::runtime_error.
 void WriteLanelet2Osm(const SyntheticLocation& location, const std::filesystem::path& path);
+/// The location's map read back as the map reader reads the OSM file (Lanelet2OsmText), and its
+/// road: what the miner and the simulator see of it.
+LoadedRoad LoadedRoadOf(const SyntheticLocation& location);
 /// maps/lanelet2/<id>_<name>/location<id>.osm below a dataset root.
 std::filesystem::path MapPathIn(const std::filesystem::path& dataset_root,
                                 const LocationParams& params);

@@ -5,10 +5,9 @@
 #include <cmath>
 #include <sstream>
 
-#include "scenarios/lanelet2_map.h"
 #include "scenarios/mining/merge_miner.h"
-#include "scenarios/road_builder.h"
 #include "scenarios/synthetic/paper_traffic.h"
+#include "scenarios/synthetic/sampling.h"
 #include "scenarios/synthetic/track_writer.h"
 
 namespace merge::synthetic {
@@ -166,11 +165,7 @@ GeneratedRecording GenerateRecording(const SyntheticLocation& location, const Sy
                                      const GeneratorParams& params) {
   std::string reasons;
   for (int attempt = 0; attempt < params.max_attempts; ++attempt) {
-    std::seed_seq seq{static_cast<std::uint32_t>(params.seed & 0xffffffffu),
-                      static_cast<std::uint32_t>(params.seed >> 32),
-                      static_cast<std::uint32_t>(spec.recording_id),
-                      static_cast<std::uint32_t>(attempt)};
-    std::mt19937_64 rng(seq);
+    std::mt19937_64 rng = AttemptGenerator(params.seed, spec.recording_id, attempt);
     GeneratedRecording out;
     std::string why;
     if (SimulateAttempt(location, spec, params, rng, &out, &why)) {
@@ -190,10 +185,7 @@ GeneratedRecording GenerateRecording(const SyntheticLocation& location, const Sy
 
 std::string ScenarioYaml(const SyntheticLocation& location, const SyntheticScenario& spec,
                          const GeneratedRecording& generated, const std::string& dataset_dir) {
-  const Lanelet2Map map =
-      ParseLanelet2Map(Lanelet2OsmText(location), "synthetic location", location.params().utm_origin);
-  Road road = BuildRoad(map);
-  const mining::MinerMap miner_map(LoadedRoad{map, std::move(road)});
+  const mining::MinerMap miner_map(LoadedRoadOf(location));
   const mining::RecordingMergeResult mined = mining::MineRecording(generated.recording, miner_map);
   const mining::MergeRecord* merge = nullptr;
   for (const mining::MergeRecord& m : mined.merges) {

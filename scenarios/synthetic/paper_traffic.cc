@@ -322,28 +322,18 @@ bool PaperTraffic::Run(std::string* why) {
   next_arrival_[0] = t0_ + Uniform(rng_, 0.0, 2.0);
   next_arrival_[1] = t0_ + Uniform(rng_, 0.0, 2.0);
 
-  const long total_steps =
-      static_cast<long>(std::llround((params_.duration + params_.warmup) / dt_));
-  const long frame0_step = static_cast<long>(std::llround(params_.warmup / dt_));
-  for (step_ = 0; step_ < total_steps; ++step_) {
-    const double t = Time(step_);
-    Spawn(t);
-    CheckCollisions(t);
-    const long frame = step_ - frame0_step;
-    if (frame >= 0 && frame < num_frames_) LogFrame(static_cast<int>(frame));
-    Snapshot& now = ring_[step_ % kSnapshotRing];
-    BuildSnapshot(&now);
-    if (!MergerLogic(now, t, why)) return false;
-    MobilDecisions(now, t);
-    Accelerations(
-        now, [&](const Agent& a, const Snapshot& snap) { return CarFollowing(a, snap); },
-        [&](const Agent& a, double acc) {
-          return a.merger ? std::min(acc, MergerScriptAccel(a, t)) : acc;
-        });
-    for (Agent& a : agents_) {
-      if (a.alive) Integrate(a, t);
-    }
-  }
+  const bool ran = RunSteps(
+      t0_, params_.warmup, params_.duration, num_frames_, [&](double t) { Spawn(t); },
+      [&](const Snapshot& now, double t) {
+        if (!MergerLogic(now, t, why)) return false;
+        MobilDecisions(now, t);
+        return true;
+      },
+      [&](const Agent& a, const Snapshot& snap, double) { return CarFollowing(a, snap); },
+      [&](const Agent& a, double acc, double t) {
+        return a.merger ? std::min(acc, MergerScriptAccel(a, t)) : acc;
+      });
+  if (!ran) return false;
   if (merger_uid_ < 0 || arrival_frame_ < 0) {
     *why = "the merger did not reach the acceleration lane";
     return false;

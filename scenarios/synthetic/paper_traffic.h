@@ -64,7 +64,6 @@ class PaperTraffic : public TrafficCore {
   const ScenarioSummary& summary() const { return summary_; }
 
  private:
-  double Time(long step) const { return t0_ + static_cast<double>(step) * dt_; }
   double CarFollowing(const Agent& a, const Snapshot& snap) const;
   void Spawn(double t);
   void MobilDecisions(const Snapshot& snap, double t);

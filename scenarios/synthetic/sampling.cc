@@ -5,6 +5,13 @@
 
 namespace merge::synthetic {
 
+std::mt19937_64 AttemptGenerator(std::uint64_t seed, int recording_id, int attempt) {
+  std::seed_seq seq{static_cast<std::uint32_t>(seed & 0xffffffffu),
+                    static_cast<std::uint32_t>(seed >> 32),
+                    static_cast<std::uint32_t>(recording_id), static_cast<std::uint32_t>(attempt)};
+  return std::mt19937_64(seq);
+}
+
 double Uniform01(std::mt19937_64& rng) {
   return static_cast<double>(rng() >> 11) * 0x1.0p-53;
 }

@@ -3,11 +3,17 @@
 // std::mt19937_64 passed in (no std::*_distribution, whose output differs between standard
 // libraries), so the same seed writes the same recordings with every compiler.
 
+#include <cstdint>
 #include <random>
 
 namespace merge::synthetic {
 
 inline constexpr double kPi = 3.14159265358979323846;
+
+/// The generator of attempt `attempt` at recording `recording_id`, seeded from
+/// std::seed_seq{seed & 0xffffffff, seed >> 32, recording_id, attempt}: the paper's and the
+/// suite's recordings draw every random number from one of these.
+std::mt19937_64 AttemptGenerator(std::uint64_t seed, int recording_id, int attempt);
 
 /// Uniform in [0, 1) from the top 53 bits of one draw.
 double Uniform01(std::mt19937_64& rng);

@@ -353,27 +353,16 @@ void SuiteTraffic::Run() {
   }
   next_ramp_arrival_ = t0_ + Uniform(rng_, 0.0, 3.0);
   const int num_frames = static_cast<int>(std::llround(params_.duration * params_.frame_rate));
-  const long total_steps =
-      static_cast<long>(std::llround((params_.duration + params_.warmup) / dt_));
-  const long frame0_step = static_cast<long>(std::llround(params_.warmup / dt_));
-  for (step_ = 0; step_ < total_steps; ++step_) {
-    const double t = Time(step_);
-    Spawn(t);
-    CheckCollisions(t);
-    const long frame = step_ - frame0_step;
-    if (frame >= 0 && frame < num_frames) LogFrame(static_cast<int>(frame));
-    Snapshot& now = ring_[step_ % kSnapshotRing];
-    BuildSnapshot(&now);
-    MergerDecisions(now, t);
-    ExitDecisions(now, t);
-    MobilDecisions(now, t);
-    Accelerations(
-        now, [&](const Agent& a, const Snapshot& snap) { return CarFollowing(a, snap, t); },
-        [](const Agent&, double acc) { return acc; });
-    for (Agent& a : agents_) {
-      if (a.alive) Integrate(a, t);
-    }
-  }
+  RunSteps(
+      t0_, params_.warmup, params_.duration, num_frames, [&](double t) { Spawn(t); },
+      [&](const Snapshot& now, double t) {
+        MergerDecisions(now, t);
+        ExitDecisions(now, t);
+        MobilDecisions(now, t);
+        return true;
+      },
+      [&](const Agent& a, const Snapshot& snap, double t) { return CarFollowing(a, snap, t); },
+      [](const Agent&, double acc, double) { return acc; });
 }
 
 }  // namespace merge::synthetic

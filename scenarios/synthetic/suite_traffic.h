@@ -91,7 +91,6 @@ class SuiteTraffic : public TrafficCore {
   struct MergerTraits {
     double t_lead = 0.9, t_lag = 1.0, g_min = 3.0;
   };
-  double Time(long step) const { return t0_ + static_cast<double>(step) * dt_; }
   /// The station where a waiting merger's front stops (the end of the parallel part).
   double StopStation() const;
   double Urgency(double s) const;

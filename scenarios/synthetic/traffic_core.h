@@ -7,6 +7,8 @@
 // coordinates (s, d) of a SyntheticLocation; a vehicle occupies every corridor its box overlaps.
 // Every random number comes from the std::mt19937_64 passed in.
 
+#include <algorithm>
+#include <cmath>
 #include <limits>
 #include <random>
 #include <stdexcept>
@@ -173,6 +175,14 @@ class TrafficCore {
   /// the snapshot of its reaction delay ago, overridden by the present one in an emergency.
   template <typename Follow, typename Script>
   void Accelerations(const Snapshot& now, Follow follow, Script script);
+  /// The step loop every simulation shares, from time t0 over warmup + duration: each step
+  /// `spawn(t)`, the box check, the log of recording frame (step - warmup / dt) if it is one of
+  /// num_frames, a snapshot, `decide(snapshot, t)` (false ends the run: RunSteps returns
+  /// false), the accelerations (`follow(agent, snapshot, t)`, then `script(agent, acc, t)`) and
+  /// the integration of every live agent.
+  template <typename Spawn, typename Decide, typename Follow, typename Script>
+  bool RunSteps(double t0, double warmup, double duration, int num_frames, Spawn spawn,
+                Decide decide, Follow follow, Script script);
 
   const SyntheticLocation& loc_;
   std::mt19937_64& rng_;
@@ -202,6 +212,30 @@ void TrafficCore::Accelerations(const Snapshot& now, Follow follow, Script scrip
     if (acc > -2.0) acc += a.noise;
     a.a = std::clamp(acc, -9.0, a.drv.idm.a_max + 0.5);
   }
+}
+
+template <typename Spawn, typename Decide, typename Follow, typename Script>
+bool TrafficCore::RunSteps(double t0, double warmup, double duration, int num_frames,
+                           Spawn spawn, Decide decide, Follow follow, Script script) {
+  const long total_steps = static_cast<long>(std::llround((duration + warmup) / dt_));
+  const long frame0_step = static_cast<long>(std::llround(warmup / dt_));
+  for (step_ = 0; step_ < total_steps; ++step_) {
+    const double t = t0 + static_cast<double>(step_) * dt_;
+    spawn(t);
+    CheckCollisions(t);
+    const long frame = step_ - frame0_step;
+    if (frame >= 0 && frame < num_frames) LogFrame(static_cast<int>(frame));
+    Snapshot& now = ring_[step_ % kSnapshotRing];
+    BuildSnapshot(&now);
+    if (!decide(now, t)) return false;
+    Accelerations(
+        now, [&](const Agent& a, const Snapshot& snap) { return follow(a, snap, t); },
+        [&](const Agent& a, double acc) { return script(a, acc, t); });
+    for (Agent& a : agents_) {
+      if (a.alive) Integrate(a, t);
+    }
+  }
+  return true;
 }
 
 }  // namespace merge::synthetic
