@@ -5,6 +5,7 @@
 
 #include "planners/idm_mobil/idm_mobil_planner.h"
 #include "planners/ompl/ompl_sst_planner.h"
+#include "planners/pdm_rules/pdm_rules_planner.h"
 #include "planners/mpc/mpc_planner.h"
 #include "planners/pomdp_abt/pomdp_abt_planner.h"
 
@@ -16,6 +17,9 @@ const std::vector<PlannerRegistration>& RegisteredPlanners() {
   static std::vector<PlannerRegistration> kPlanners = {
       {"idm_mobil", "IDM longitudinal + MOBIL mandatory merge (rule-based baseline)",
        &MakeIdmMobilPlanner},
+      {"pdm_rules",
+       "PDM-Closed-style rules: merge-policy proposals (gap x speed x timing) scored by rollout",
+       &MakePdmRulesPlanner},
       {"ompl_sst", "OMPL SST kinodynamic space-time search (sampling-based baseline)",
        &MakeOmplSstPlanner},
       {"mpc", "receding-horizon MPC (Ceres) with the paper's reward as cost, one solve per gap",

@@ -15,6 +15,7 @@
 #include <ompl/util/Console.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <functional>
 #include <limits>
@@ -22,6 +23,8 @@
 #include <stdexcept>
 #include <utility>
 
+#include "planners/common/gaps.h"
+#include "planners/common/rollout.h"
 #include "planners/registry.h"
 
 namespace merge {
@@ -117,18 +120,45 @@ struct Reach {
   }
 };
 
+// A goal-like sample inside a gap of the target lane (see the header comment, step 5).
+struct GapBias {
+  double probability = 0.0;
+  std::vector<LaneVehicle> vehicles;  // the target lane's, sorted by p (VehiclesInLane)
+  std::vector<Gap> gaps;              // reachable gaps (indices into vehicles) ...
+  std::vector<double> times;          // ... and their earliest alignment [s]
+  double ego_length = 4.5;
+  double margin_lon = 0.5;         // the model's margins and headway keep the ego off the boxes
+  double margin_lon_growth = 0.3;
+  double time_headway = 0.8;
+  double lateral_tolerance = 0.5;  // the goal's tolerances
+  double dtheta_tolerance = 0.026;
+  double min_plan_duration = 3.0;
+};
+
+// A goal state holds its speed for terminal_check_s, so only a speed near the gap's keeps it
+// inside the gap: biased samples take v within this of the gap's vehicles' speeds [m/s].
+constexpr double kGapSpeedBand = 2.0;
+// Biased samples take a within this of 0 (the cost prefers small accelerations) [m/s^2].
+constexpr double kGapAccelBand = 1.0;
+
 // Uniform over the reachable set: t uniform, then p and v uniform within their reachable
-// intervals at t, d within the corridor, a and dtheta within the limits. Draws from the planner's
-// engine only; counts the draws (one per SST iteration).
+// intervals at t, d within the corridor, a and dtheta within the limits; with probability
+// bias.probability a goal-like state in a reachable gap instead (SampleInGap). Draws from the
+// planner's engine only; counts the draws (one per SST iteration).
 class ReachableSetSampler : public ob::StateSampler {
  public:
   ReachableSetSampler(const ob::StateSpace* space, std::mt19937_64* engine, const Reach& reach,
-                      long* count)
-      : ob::StateSampler(space), engine_(engine), reach_(reach), count_(count) {}
+                      const GapBias* bias, long* count)
+      : ob::StateSampler(space), engine_(engine), reach_(reach), bias_(bias), count_(count) {}
 
   void sampleUniform(ob::State* state) override {
     ++*count_;
     SpaceTimeState s;
+    if (bias_->probability > 0.0 && !bias_->gaps.empty() &&
+        Uniform(0.0, 1.0) < bias_->probability && SampleInGap(&s)) {
+      ToOmpl(s, state);
+      return;
+    }
     s.t = Uniform(0.0, reach_.horizon);
     s.p = reach_.start.p + Uniform(reach_.PLow(s.t), reach_.PHigh(s.t));
     s.v = Uniform(reach_.VLow(s.t), reach_.VHigh(s.t));
@@ -161,8 +191,51 @@ class ReachableSetSampler : public ob::StateSampler {
     return std::uniform_real_distribution<double>(lo, hi)(*engine_);
   }
 
+  // A state of the goal region's shape (centred, heading straight, no earlier than the goal
+  // allows and no earlier than the gap can be reached) inside a reachable gap's window at its t,
+  // within the ego's reach; false (the caller samples uniformly) if window and reach do not meet.
+  bool SampleInGap(SpaceTimeState* s) {
+    const GapBias& bias = *bias_;
+    const std::size_t i = std::uniform_int_distribution<std::size_t>(0, bias.gaps.size() - 1)(
+        *engine_);
+    const Gap& gap = bias.gaps[i];
+    const double t_lo = std::min(std::max(bias.times[i], bias.min_plan_duration), reach_.horizon);
+    s->t = Uniform(t_lo, reach_.horizon);
+    // The longitudinal extent the model adds to a box at each end (PredictedTraffic).
+    const auto margin = [&](int index) {
+      if (index < 0) return 0.0;
+      return bias.margin_lon + bias.margin_lon_growth * s->t +
+             bias.time_headway * bias.vehicles[index].v;
+    };
+    const GapWindow window = WindowAt(bias.vehicles, gap, s->t, bias.ego_length,
+                                      margin(gap.leader), margin(gap.follower));
+    const double p_lo = std::max(window.lo, reach_.start.p + reach_.PLow(s->t));
+    const double p_hi = std::min(window.hi, reach_.start.p + reach_.PHigh(s->t));
+    if (!(p_lo <= p_hi)) return false;
+    s->p = Uniform(p_lo, p_hi);
+    double v_lo = reach_.VLow(s->t);
+    double v_hi = reach_.VHigh(s->t);
+    double gap_lo = std::numeric_limits<double>::infinity();
+    double gap_hi = -std::numeric_limits<double>::infinity();
+    for (const int index : {gap.follower, gap.leader}) {
+      if (index < 0) continue;
+      gap_lo = std::min(gap_lo, bias.vehicles[index].v - kGapSpeedBand);
+      gap_hi = std::max(gap_hi, bias.vehicles[index].v + kGapSpeedBand);
+    }
+    if (std::max(v_lo, gap_lo) <= std::min(v_hi, gap_hi)) {
+      v_lo = std::max(v_lo, gap_lo);
+      v_hi = std::min(v_hi, gap_hi);
+    }
+    s->v = Uniform(v_lo, v_hi);
+    s->d = Uniform(-bias.lateral_tolerance, bias.lateral_tolerance);
+    s->a = Uniform(std::max(reach_.a_min, -kGapAccelBand), std::min(reach_.a_max, kGapAccelBand));
+    s->dtheta = Uniform(-bias.dtheta_tolerance, bias.dtheta_tolerance);
+    return true;
+  }
+
   std::mt19937_64* engine_;
   Reach reach_;
+  const GapBias* bias_;
   long* count_;
 };
 
@@ -264,32 +337,88 @@ double NextDtheta(double dtheta, double change, const VehicleLimits& limits) {
   return std::clamp(dtheta + change, -limits.dtheta_max, limits.dtheta_max);
 }
 
-// A plan re-simulated from a start: the state after every period, and the cost (by motion, as
-// SST adds it up); nullopt if a state is invalid.
-struct Rollout {
-  std::vector<SpaceTimeState> states;  // start, then the end of every period
+// A plan re-simulated from a start: `plan` keeps what was replayed -- the valid prefix, up to
+// the first goal state if asked -- with the state after every period and the cost (by motion, as
+// SST adds it up).
+struct Replay {
+  std::vector<PlanMotion> plan;
+  std::vector<SpaceTimeState> states;  // start, then the end of every valid period
   double cost = 0.0;
+  bool complete = false;  // no period was invalid
+  bool goal = false;      // the last state lies in the goal region
+  int periods() const { return static_cast<int>(states.size()) - 1; }
 };
 
-std::optional<Rollout> Simulate(const SpaceTimeMergeProblem& problem, const SpaceTimeState& start,
-                                const std::vector<PlanMotion>& plan, double period) {
-  Rollout rollout;
-  rollout.states.push_back(start);
+Replay ReplayPlan(const SpaceTimeMergeProblem& problem, const SpaceTimeState& start,
+                  const std::vector<PlanMotion>& plan, double period, bool stop_at_goal) {
+  Replay replay;
+  replay.states.push_back(start);
   SpaceTimeState s = start;
   for (const PlanMotion& motion : plan) {
     const SpaceTimeState from = s;
-    for (int j = 0; j < motion.periods; ++j) {
+    int done = 0;
+    bool invalid = false;
+    while (done < motion.periods && !replay.goal) {
       const EgoControl control{motion.a,
                                NextDtheta(s.dtheta, motion.dtheta_change, problem.limits())};
       const std::optional<SpaceTimeState> next = problem.Advance(s, control, period);
-      if (!next) return std::nullopt;
+      if (!next) {
+        invalid = true;
+        break;
+      }
       s = *next;
-      rollout.states.push_back(s);
+      ++done;
+      replay.states.push_back(s);
+      replay.goal = stop_at_goal && problem.InGoal(s);
     }
-    rollout.cost += problem.MotionCost(from, s);
+    if (done > 0) {
+      replay.plan.push_back(PlanMotion{motion.a, motion.dtheta_change, done});
+      replay.cost += problem.MotionCost(from, s);
+    }
+    if (invalid) return replay;
+    if (replay.goal) break;
   }
-  return rollout;
+  replay.complete = true;
+  if (!stop_at_goal) replay.goal = replay.periods() > 0 && problem.InGoal(s);
+  return replay;
 }
+
+// A rule rollout (one control per period, dtheta in the ego's lane at each state) as a plan:
+// dtheta changed per period in the target lane's frame, the change capped at max_change (the
+// search's control space); consecutive periods with the same control merged into one motion of
+// at most max_periods, as SST holds a control.
+std::vector<PlanMotion> SeedPlan(const RolloutResult& rollout, const SpaceTimeMergeProblem& problem,
+                                 const SpaceTimeState& start, double max_change, int max_periods) {
+  std::vector<PlanMotion> plan;
+  double held = start.dtheta;
+  for (std::size_t k = 0; k < rollout.controls.size(); ++k) {
+    const EgoControl& u = rollout.controls[k];
+    const double wanted = problem.ToTargetLaneDtheta(rollout.states[k], u.dtheta);
+    const double change = std::clamp(wanted - held, -max_change, max_change);
+    held = NextDtheta(held, change, problem.limits());
+    if (!plan.empty() && plan.back().a == u.a && plan.back().dtheta_change == change &&
+        plan.back().periods < max_periods) {
+      ++plan.back().periods;
+    } else {
+      plan.push_back(PlanMotion{u.a, change, 1});
+    }
+  }
+  return plan;
+}
+
+// The plan of an SST path (its controls and their durations in whole periods).
+std::vector<PlanMotion> PathPlan(const oc::PathControl& path, double period) {
+  std::vector<PlanMotion> plan;
+  for (std::size_t i = 0; i < path.getControlCount(); ++i) {
+    const EgoControl u = FromOmpl(path.getControl(i));
+    const int periods = static_cast<int>(std::lround(path.getControlDuration(i) / period));
+    plan.push_back(PlanMotion{u.a, u.dtheta, std::max(1, periods)});
+  }
+  return plan;
+}
+
+// Where the executed control came from (stat "plan_source").
+enum PlanSource { kSourceSst = 0, kSourceWarmStart = 1, kSourceRuleSeed = 2, kSourceBraking = 3 };
 
 // Lateral command keeping the ego's own lane (offset `error` from its centre) [rad].
 double KeepLane(double error, double v, double period, double k_lateral, double dtheta_max) {
@@ -344,6 +473,12 @@ bool OmplSstParams::IsValid(std::string* error) const {
   if (!(zero_control_probability >= 0.0 && zero_control_probability <= 1.0)) {
     return Fail(error, "zero_control_probability must be in [0, 1]");
   }
+  if (!(gap_bias_probability >= 0.0 && gap_bias_probability <= 1.0)) {
+    return Fail(error, "gap_bias_probability must be in [0, 1]");
+  }
+  if (seed_gaps < 0) return Fail(error, "seed_gaps must be >= 0");
+  std::string why;
+  if (!seed_policy.IsValid(&why)) return Fail(error, "seed_policy: " + why);
   if (!positive(fallback_decel)) return Fail(error, "fallback_decel_mps2 must be > 0");
   if (!positive(k_lateral)) return Fail(error, "k_lateral_per_s must be > 0");
   return true;
@@ -379,6 +514,8 @@ void OmplSstPlanner::DoReset(std::uint64_t seed, const ScenarioContext& context)
   corridors_ = std::make_unique<Corridors>();
   previous_plan_.clear();
   previous_time_ = 0.0;
+  calls_ = 0;
+  failed_calls_ = 0;
 }
 
 const MergeCorridor& OmplSstPlanner::CorridorFor(const Observation& observation) {
@@ -423,6 +560,7 @@ const MergeCorridor& OmplSstPlanner::CorridorFor(const Observation& observation)
 }
 
 PlanResult OmplSstPlanner::DoPlan(const Observation& observation, const PlanningBudget& budget) {
+  const auto call_start = std::chrono::steady_clock::now();
   if (observation.road == nullptr) throw std::invalid_argument("observation without a road");
   const Road& road = *observation.road;
   const EgoObservation& ego = observation.ego;
@@ -465,6 +603,98 @@ PlanResult OmplSstPlanner::DoPlan(const Observation& observation, const Planning
   }
   if (std::isfinite(ramp_end)) stats["merge_lane_end_m"] = ramp_end - start.p;
 
+  // ---- The merge policy's view of the call: the reachable gaps (rule seeds, sampling bias).
+  // Its heading rate is capped at what the search allows per period, so that its rollouts are
+  // plans of SST's control space rather than plans the conversion has to slow down.
+  MergePolicyParams policy = params_.seed_policy;
+  policy.dtheta_rate_max = std::min(policy.dtheta_rate_max, model.max_dtheta_change / period);
+  const MergeScene scene(observation, observation.target_lane, policy.Scene());
+  const PolicyEgo policy_ego{ego.state, ego.a, ego.dtheta, ego.length, ego.width};
+  const std::vector<ReachableGap> reachable = ReachableGaps(scene, policy, policy_ego, limits);
+  stats["reachable_gaps"] = static_cast<double>(reachable.size());
+
+  // ---- Warm start: the previous plan's remainder, extended by straight cruising periods if it
+  // ends before the goal.
+  std::optional<Replay> warm;
+  if (params_.warm_start && !previous_plan_.empty()) {
+    int elapsed = static_cast<int>(std::lround((observation.time - previous_time_) / period));
+    std::vector<PlanMotion> plan;
+    for (PlanMotion motion : previous_plan_) {
+      const int dropped = std::clamp(elapsed, 0, motion.periods);
+      elapsed -= dropped;
+      motion.periods -= dropped;
+      if (motion.periods > 0) plan.push_back(motion);
+    }
+    if (!plan.empty()) {
+      Replay replay = ReplayPlan(problem, start, plan, period, /*stop_at_goal=*/false);
+      while (replay.complete && !replay.goal) {
+        const SpaceTimeState end = replay.states.back();
+        if (end.t + period > model.horizon + 1e-9 || std::abs(end.dtheta) > model.max_dtheta_change)
+          break;
+        const PlanMotion tail{0.0, -end.dtheta, 1};
+        const std::optional<SpaceTimeState> next = problem.Advance(
+            end, EgoControl{0.0, NextDtheta(end.dtheta, tail.dtheta_change, limits)}, period);
+        if (!next) break;
+        replay.plan.push_back(tail);
+        replay.states.push_back(*next);
+        replay.cost += problem.MotionCost(end, *next);
+        replay.goal = problem.InGoal(*next);
+      }
+      warm = std::move(replay);
+    }
+  }
+
+  // ---- Rule seeds: the policy's own choice, each of the earliest reachable gaps, keeping the
+  // lane (the last one matters for step 7: it is usually the safest plan when no gap is open).
+  std::vector<Replay> seeds;
+  if (params_.rule_seeds) {
+    std::vector<MergeProposal> proposals = {MergeProposal{}};
+    if (scene.needs_change() && ego.state.lane == scene.source_lane()) {
+      const std::size_t gaps =
+          std::min(reachable.size(), static_cast<std::size_t>(params_.seed_gaps));
+      for (std::size_t g = 0; g < gaps; ++g) {
+        MergeProposal fixed;
+        fixed.gap = reachable[g].gap;
+        proposals.push_back(fixed);
+      }
+      MergeProposal stay;
+      stay.merge = false;
+      proposals.push_back(stay);
+    }
+    const RolloutParams rollout_params{model.horizon, period, period};
+    for (const MergeProposal& proposal : proposals) {
+      const RolloutResult rollout = RolloutMerge(scene, policy, proposal, MergePolicyState{},
+                                                 policy_ego, limits, rollout_params);
+      seeds.push_back(ReplayPlan(problem, start,
+                                 SeedPlan(rollout, problem, start, model.max_dtheta_change,
+                                          max_periods),
+                                 period, /*stop_at_goal=*/true));
+    }
+  }
+  int seeds_valid = 0;
+  for (const Replay& seed : seeds) seeds_valid += seed.goal ? 1 : 0;
+  stats["rule_seeds"] = static_cast<double>(seeds.size());
+  stats["rule_seeds_valid"] = static_cast<double>(seeds_valid);
+
+  // ---- Sampling bias towards the reachable gaps; their vehicles are in the next lane's frame,
+  // the search's only if that lane is the target lane.
+  GapBias bias;
+  if (scene.next_lane() == observation.target_lane && scene.needs_change()) {
+    bias.probability = params_.gap_bias_probability;
+    bias.vehicles = scene.next_vehicles();
+    for (const ReachableGap& gap : reachable) {
+      bias.gaps.push_back(*gap.gap);
+      bias.times.push_back(gap.time);
+    }
+    bias.ego_length = ego.length;
+    bias.margin_lon = model.margin_lon;
+    bias.margin_lon_growth = model.margin_lon_growth;
+    bias.time_headway = model.time_headway;
+    bias.lateral_tolerance = model.goal_lateral_tolerance;
+    bias.dtheta_tolerance = model.goal_dtheta_tolerance;
+    bias.min_plan_duration = model.min_plan_duration;
+  }
+
   // ---- Search bounds.
   Reach reach;
   reach.start = start;
@@ -500,8 +730,8 @@ PlanResult OmplSstPlanner::DoPlan(const Observation& observation, const Planning
   space->setBounds(bounds);
   long samples = 0;
   long propagations = 0;
-  space->setStateSamplerAllocator([this, &reach, &samples](const ob::StateSpace* s) {
-    return std::make_shared<ReachableSetSampler>(s, &engine_, reach, &samples);
+  space->setStateSamplerAllocator([this, &reach, &bias, &samples](const ob::StateSpace* s) {
+    return std::make_shared<ReachableSetSampler>(s, &engine_, reach, &bias, &samples);
   });
 
   auto controls = std::make_shared<oc::RealVectorControlSpace>(space, 2);
@@ -557,7 +787,11 @@ PlanResult OmplSstPlanner::DoPlan(const Observation& observation, const Planning
   sst.setSelectionRadius(params_.selection_radius);
   sst.setPruningRadius(params_.pruning_radius);
   sst.setup();
-  const double seconds = std::max(0.0, params_.budget_fraction * budget.time_ms * 1e-3);
+  // The search gets what is left of budget_fraction after everything above (seeds included).
+  const double spent =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - call_start).count();
+  const double seconds =
+      std::max(0.0, params_.budget_fraction * budget.time_ms * 1e-3 - spent);
   const long max_iterations = params_.max_iterations;
   const ob::PlannerTerminationCondition ptc =
       ob::plannerOrTerminationCondition(ob::timedPlannerTerminationCondition(seconds),
@@ -569,72 +803,77 @@ PlanResult OmplSstPlanner::DoPlan(const Observation& observation, const Planning
   stats["propagations"] = static_cast<double>(propagations);
   stats["time_limited"] = samples < max_iterations ? 1.0 : 0.0;
 
-  // ---- SST's plan.
+  // ---- SST's plan (exact), or its node nearest to the goal (approximate; for step 7 only).
   std::optional<std::vector<PlanMotion>> sst_plan;
   double sst_cost = std::numeric_limits<double>::infinity();
+  std::optional<Replay> sst_approximate;
   if (status == ob::PlannerStatus::EXACT_SOLUTION && pdef->hasExactSolution()) {
-    const auto* path = pdef->getSolutionPath()->as<oc::PathControl>();
-    std::vector<PlanMotion> plan;
-    for (std::size_t i = 0; i < path->getControlCount(); ++i) {
-      const EgoControl u = FromOmpl(path->getControl(i));
-      const int periods = static_cast<int>(std::lround(path->getControlDuration(i) / period));
-      plan.push_back(PlanMotion{u.a, u.dtheta, std::max(1, periods)});
-    }
+    std::vector<PlanMotion> plan = PathPlan(*pdef->getSolutionPath()->as<oc::PathControl>(), period);
     if (!plan.empty()) {
       sst_plan = std::move(plan);
       sst_cost = sst.best_cost();
       stats["sst_cost"] = sst_cost;
     }
+  } else if (status == ob::PlannerStatus::APPROXIMATE_SOLUTION && pdef->getSolutionPath()) {
+    const std::vector<PlanMotion> plan =
+        PathPlan(*pdef->getSolutionPath()->as<oc::PathControl>(), period);
+    if (!plan.empty()) {
+      sst_approximate = ReplayPlan(problem, start, plan, period, /*stop_at_goal=*/false);
+    }
   }
   stats["solution_found"] = sst_plan ? 1.0 : 0.0;
 
-  // ---- Warm start: the previous plan's remainder, extended by straight cruising periods if it
-  // ends before the goal.
-  std::optional<std::vector<PlanMotion>> warm_plan;
-  double warm_cost = std::numeric_limits<double>::infinity();
-  if (params_.warm_start && !previous_plan_.empty()) {
-    int elapsed = static_cast<int>(std::lround((observation.time - previous_time_) / period));
-    std::vector<PlanMotion> plan;
-    for (PlanMotion motion : previous_plan_) {
-      const int dropped = std::clamp(elapsed, 0, motion.periods);
-      elapsed -= dropped;
-      motion.periods -= dropped;
-      if (motion.periods > 0) plan.push_back(motion);
-    }
-    std::optional<Rollout> rollout;
-    if (!plan.empty()) rollout = Simulate(problem, start, plan, period);
-    if (rollout) {
-      SpaceTimeState end = rollout->states.back();
-      while (!problem.InGoal(end) && end.t + period <= model.horizon + 1e-9) {
-        const std::vector<PlanMotion> tail = {PlanMotion{0.0, -end.dtheta, 1}};
-        const std::optional<Rollout> more = Simulate(problem, end, tail, period);
-        if (!more || std::abs(end.dtheta) > model.max_dtheta_change) break;
-        plan.push_back(tail.front());
-        rollout->cost += more->cost;
-        end = more->states.back();
-      }
-      if (problem.InGoal(end)) {
-        warm_plan = std::move(plan);
-        warm_cost = rollout->cost;
-      }
-    }
-  }
-
-  // ---- The best plan, or the fallback.
+  // ---- The cheapest goal-reaching plan (ties: SST, then the warm start, then the seeds).
   const std::vector<PlanMotion>* chosen = nullptr;
   double chosen_cost = 0.0;
-  if (sst_plan && sst_cost <= warm_cost) {
-    chosen = &*sst_plan;
-    chosen_cost = sst_cost;
-  } else if (warm_plan) {
-    chosen = &*warm_plan;
-    chosen_cost = warm_cost;
+  int source = kSourceBraking;
+  const auto consider = [&](const std::vector<PlanMotion>& plan, double cost, int from) {
+    if (plan.empty() || (chosen != nullptr && !(cost < chosen_cost))) return;
+    chosen = &plan;
+    chosen_cost = cost;
+    source = from;
+  };
+  if (sst_plan) consider(*sst_plan, sst_cost, kSourceSst);
+  if (warm && warm->complete && warm->goal) consider(warm->plan, warm->cost, kSourceWarmStart);
+  for (const Replay& seed : seeds) {
+    if (seed.goal) consider(seed.plan, seed.cost, kSourceRuleSeed);
   }
-  stats["warm_start_used"] = (warm_plan && chosen == &*warm_plan) ? 1.0 : 0.0;
-  stats["fallback"] = chosen == nullptr ? 1.0 : 0.0;
+  const bool plan_found = chosen != nullptr;
+
+  // ---- None: the plan that stays valid for the most periods (then the cheapest), cut at its
+  // first invalid period. A plan that ends valid is a safe start even if it misses the goal: the
+  // next call replans from where it leads (and re-checks it as the warm start).
+  if (!plan_found) {
+    const Replay* safest = nullptr;
+    const auto consider_safe = [&](const Replay& replay, int from) {
+      if (replay.periods() < 1) return;
+      if (safest != nullptr && (replay.periods() < safest->periods() ||
+                                (replay.periods() == safest->periods() &&
+                                 !(replay.cost < safest->cost)))) {
+        return;
+      }
+      safest = &replay;
+      source = from;
+    };
+    if (sst_approximate) consider_safe(*sst_approximate, kSourceSst);
+    if (warm) consider_safe(*warm, kSourceWarmStart);
+    for (const Replay& seed : seeds) consider_safe(seed, kSourceRuleSeed);
+    if (safest != nullptr) {
+      chosen = &safest->plan;
+      stats["fallback_safe_s"] = safest->periods() * period;
+    }
+  }
+
+  ++calls_;
+  if (!plan_found) ++failed_calls_;
+  stats["plan_found"] = plan_found ? 1.0 : 0.0;
+  stats["fallback"] = plan_found ? 0.0 : 1.0;
+  stats["failure_rate"] = static_cast<double>(failed_calls_) / static_cast<double>(calls_);
+  stats["plan_source"] = static_cast<double>(source);
+  stats["warm_start_used"] = source == kSourceWarmStart ? 1.0 : 0.0;
 
   if (chosen != nullptr) {
-    stats["solution_cost"] = chosen_cost;
+    if (plan_found) stats["solution_cost"] = chosen_cost;
     int periods = 0;
     for (const PlanMotion& motion : *chosen) periods += motion.periods;
     stats["plan_duration_s"] = periods * period;
@@ -667,7 +906,7 @@ PlanResult OmplSstPlanner::DoPlan(const Observation& observation, const Planning
     return result;
   }
 
-  // ---- Fallback: brake within the limits, keep the lane.
+  // ---- Nothing valid for even a period: brake within the limits, keep the lane.
   double decel = params_.fallback_decel;
   if (std::isfinite(ramp_end)) {
     const double room = ramp_end - start.p - 0.5 * ego.length - 1.0;

@@ -25,20 +25,42 @@
 //     collision-free. SST minimises the motion cost of SpaceTimeMergeProblem::MotionCost (time
 //     off the lane centre, speed error, acceleration, jerk, heading offset and its change), so
 //     it improves its plan as long as it runs.
-//  4. SST runs until max_iterations or budget_fraction of the planning budget, whichever comes
-//     first. Warm start: OMPL's SST cannot be seeded with a path, so the previous plan's
-//     remaining controls are re-simulated from the new start (extended by lane keeping at
-//     constant speed if they end early); if still valid and reaching the goal, that plan competes
-//     with SST's by the same cost.
-//  5. The first control of the best plan is executed (its dtheta converted to the ego's own lane
-//     frame). No plan -> fallback: brake (fallback_decel_mps2, harder if the merge lane would
-//     otherwise end before a stop; within the limits) and keep the lane; recorded in the stats.
+//  4. Candidates besides SST's own, all computed before the search and checked by the same model
+//     (every period valid; the goal reached) so that none is trusted more than SST's plans:
+//     - Warm start: OMPL's SST cannot be seeded with a path, so the previous plan's remaining
+//       controls are re-simulated from the new start (extended by lane keeping at constant speed
+//       if they end early).
+//     - Rule seeds (issue 16): a random tree with a small iteration cap often finds no way into a
+//       dense lane although a simple rule does. The merge policy of planners/common/merge_policy.h
+//       is rolled out (RolloutMerge, one decision per control period over the model's horizon)
+//       for its own gap choice, for each of the seed_gaps earliest reachable gaps
+//       (ReachableGaps) and for keeping the lane. Its heading rate is capped at
+//       max_dtheta_change_deg per period, so its controls lie in SST's control space; each
+//       control (a, dtheta in the ego's current lane) becomes a period of a plan (dtheta changed
+//       in the target lane's frame, ToTargetLaneDtheta), and the plan ends at its first goal
+//       state, as SST's plans do.
+//     The rollouts cost microseconds; their time counts against the budget (SST gets the rest).
+//  5. SST runs until max_iterations or budget_fraction of the planning budget (minus the time of
+//     step 4), whichever comes first. Its state sampler draws with probability
+//     gap_bias_probability a goal-like state inside a reachable gap's window of the target lane
+//     (planners/common/gaps.h WindowAt at the sampled time, kept apart from the gap's vehicles by
+//     the model's margins and headway, within the ego's reach): SST extends the node nearest to
+//     a sample, so the tree grows towards the open gaps instead of only uniformly.
+//  6. The cheapest goal-reaching plan (SST's, the warm start's or a rule seed's; stat
+//     "plan_source") is executed: its first control, dtheta converted to the ego's own lane frame.
+//  7. No goal-reaching plan ("fallback" = 1): the best safe plan known is executed instead of
+//     blind braking -- among SST's approximate solution (its node nearest to the goal), the warm
+//     start and the rule seeds (keeping the lane among them), the one valid for the most periods
+//     (then the cheapest), cut at its first invalid period. Only if none is valid for even one
+//     period: brake (fallback_decel_mps2, harder if the merge lane would otherwise end before a
+//     stop; within the limits) and keep the lane. "failure_rate" counts such calls over the run.
 // Seeding: OMPL's global RNG is never used for a decision. The state and control samplers draw
 // from the planner's own std::mt19937_64 (seeded by Reset), and SST's internal RNG (goal bias,
 // control duration) gets a local seed drawn from it (ompl::RNG::setLocalSeed). The nearest-
 // neighbour structure (GNAT) has an internally seeded RNG, but it only shapes the tree of its
-// exact queries, not their answers. So the same seed gives the same plans whenever the iteration
-// cap, not the wall clock, ends the search (stat "time_limited" = 0).
+// exact queries, not their answers. The rule seeds are deterministic. So the same seed gives the
+// same plans whenever the iteration cap, not the wall clock, ends the search (stat
+// "time_limited" = 0).
 
 #include <cstdint>
 #include <memory>
@@ -46,6 +68,7 @@
 #include <string>
 #include <vector>
 
+#include "planners/common/merge_policy.h"
 #include "planners/ompl/space_time_merge.h"
 #include "planners/planner.h"
 #include "scenarios/yaml_fields.h"
@@ -64,6 +87,14 @@ struct OmplSstParams {
   double pruning_radius = 0.25;      ///< SST's delta_s in the weighted state metric [-]
   double zero_control_probability = 0.25;  ///< P(a = 0), P(dtheta change = 0) of a control
   bool warm_start = true;                  ///< re-check the previous plan (see the header comment)
+  /// P(a state sample lies in a reachable gap's window of the target lane instead of uniformly
+  /// in the reachable set) [-]
+  double gap_bias_probability = 0.3;
+
+  // ---- Rule seeds (see the header comment).
+  bool rule_seeds = true;         ///< roll out the merge policy as candidate plans
+  int seed_gaps = 3;              ///< one seed per reachable gap, for this many earliest ones
+  MergePolicyParams seed_policy;  ///< the policy rolled out (merge_policy.h's keys)
 
   // ---- Fallback.
   double fallback_decel = 1.0;  ///< braking of the fallback [m/s^2], > 0 (harder if needed)
@@ -107,13 +138,18 @@ struct OmplSstParams {
     a->Visit("pruning_radius", &pruning_radius, yaml::Positive());
     a->Visit("zero_control_probability", &zero_control_probability, yaml::InRange{0.0, 1.0});
     a->Visit("warm_start", &warm_start);
+    a->Visit("gap_bias_probability", &gap_bias_probability, yaml::InRange{0.0, 1.0});
+    a->Visit("rule_seeds", &rule_seeds);
+    a->Visit("seed_gaps", &seed_gaps,
+             yaml::Satisfies{[](int v) { return v >= 0; }, "an integer >= 0"});
+    a->Visit("seed_policy", &seed_policy);
     a->Visit("fallback_decel_mps2", &fallback_decel, yaml::Positive());
     a->Visit("k_lateral_per_s", &k_lateral, yaml::Positive());
   }
 
-  /// True if every field satisfies the constraints of Serialize and the cross-field ones
-  /// (min_plan_duration < horizon, integration_step <= check_step); otherwise false with *error
-  /// naming the field.
+  /// True if every field satisfies the constraints of Serialize (seed_policy: its own IsValid)
+  /// and the cross-field ones (min_plan_duration < horizon, integration_step <= check_step);
+  /// otherwise false with *error naming the field.
   bool IsValid(std::string* error = nullptr) const;
 };
 
@@ -140,10 +176,16 @@ class OmplSstPlanner : public Planner {
  protected:
   void DoReset(std::uint64_t seed, const ScenarioContext& context) override;
   /// Stats: "nodes_sampled" (SST iterations), "propagations" (control propagations tried),
-  /// "solution_found" (SST reached the goal, 0/1), "solution_cost" (cost of the executed plan;
-  /// absent on fallback), "sst_cost" (SST's best; absent if none), "warm_start_used" (0/1),
-  /// "fallback" (0/1), "time_limited" (the wall clock ended the search, 0/1), "plan_duration_s",
-  /// "plan_segments" (motions), "merge_lane_end_m" (distance to the merge lane's end; absent in the
+  /// "solution_found" (SST reached the goal, 0/1), "sst_cost" (SST's best; absent if none),
+  /// "rule_seeds" (seeds rolled out), "rule_seeds_valid" (of them, goal-reaching),
+  /// "reachable_gaps" (ReachableGaps from the start), "plan_found" (a goal-reaching plan existed
+  /// this call, 0/1), "fallback" (= 1 - plan_found), "plan_source" (of the executed control: 0
+  /// SST, 1 warm start, 2 rule seed, 3 braking), "warm_start_used" (plan_source == 1, 0/1),
+  /// "failure_rate" (calls without a goal-reaching plan / calls, since Reset), "solution_cost"
+  /// (cost of the executed goal-reaching plan; absent on fallback), "fallback_safe_s" (how long
+  /// the executed fallback plan stays valid; absent otherwise), "time_limited" (the wall clock
+  /// ended the search, 0/1), "plan_duration_s", "plan_segments" (motions of the executed plan;
+  /// absent when braking), "merge_lane_end_m" (distance to the merge lane's end; absent in the
   /// target lane), "start_invalid" (0/1: the present state already violates the margins).
   PlanResult DoPlan(const Observation& observation, const PlanningBudget& budget) override;
 
@@ -157,6 +199,8 @@ class OmplSstPlanner : public Planner {
   std::unique_ptr<Corridors> corridors_;
   std::vector<PlanMotion> previous_plan_;  // as planned at previous_time_
   double previous_time_ = 0.0;
+  long calls_ = 0;           // planning calls since Reset
+  long failed_calls_ = 0;    // ... of which without a goal-reaching plan
 };
 
 /// Registry factory: reads `params` strictly into OmplSstParams.

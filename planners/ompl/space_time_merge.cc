@@ -18,6 +18,12 @@ double Angle(const Vec2& v) { return std::atan2(v.y(), v.x()); }
 
 Vec2 LeftNormal(const Vec2& heading) { return Vec2(-heading.y(), heading.x()); }
 
+// A heading offset to a lane of heading `from` [rad] as one to a lane of heading `to` (the same
+// global heading), wrapped to (-pi, pi].
+double Reframe(double dtheta, double from, double to) {
+  return std::remainder(from + dtheta - to, 2.0 * M_PI);
+}
+
 // Position on `lane` at (p, d) with p possibly before its start or past its end: the straight
 // extension along the end's heading.
 Vec2 ExtendedPosition(const Lane& lane, double p, double d) {
@@ -377,8 +383,14 @@ double SpaceTimeMergeProblem::ToEgoLaneDtheta(const Observation& observation,
                                               const SpaceTimeState& start, double dtheta) const {
   const EgoState& ego = observation.ego.state;
   if (ego.lane == corridor_->target_lane()) return dtheta;
-  const double global = target_->HeadingAngle(start.p) + dtheta;
-  return std::remainder(global - road_->lane(ego.lane).HeadingAngle(ego.p), 2.0 * M_PI);
+  return Reframe(dtheta, target_->HeadingAngle(start.p), road_->lane(ego.lane).HeadingAngle(ego.p));
+}
+
+double SpaceTimeMergeProblem::ToTargetLaneDtheta(const EgoState& ego, double dtheta) const {
+  if (ego.lane == corridor_->target_lane()) return dtheta;
+  // The same point of the target lane as StartState maps the ego to.
+  const double p = road_->MapToLane(ego.lane, ego.p, ego.d, corridor_->target_lane()).p;
+  return Reframe(dtheta, road_->lane(ego.lane).HeadingAngle(ego.p), target_->HeadingAngle(p));
 }
 
 }  // namespace merge

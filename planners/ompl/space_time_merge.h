@@ -201,6 +201,12 @@ class SpaceTimeMergeProblem {
   /// global heading as `dtheta` relative to the target lane, for the ego of `observation`.
   double ToEgoLaneDtheta(const Observation& observation, const SpaceTimeState& start,
                          double dtheta) const;
+  /// The inverse for an ego at `ego` (in its lane's frame, anywhere along a plan): the heading
+  /// offset to the target lane that gives the same global heading as `dtheta` relative to the
+  /// ego's lane. The rule seeds' controls are held in the ego's current lane, a plan's in the
+  /// target lane; at the start ToEgoLaneDtheta(ToTargetLaneDtheta(x)) == x, so a seed's first
+  /// control is executed as the policy chose it.
+  double ToTargetLaneDtheta(const EgoState& ego, double dtheta) const;
 
  private:
   int StepIndex(double t) const;

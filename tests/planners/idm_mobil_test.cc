@@ -211,7 +211,7 @@ TEST(IdmMobilClosedLoopTest, WaitsWhileAVehicleIsAlongsideThenMergesBehindIt) {
       waited = true;
       EXPECT_EQ(lane_before, 0) << "t = " << call.t;
       EXPECT_EQ(Stat(call, "changing_lane"), 0.0) << "t = " << call.t;
-      EXPECT_EQ(Stat(call, "gap_ok"), 0.0) << "t = " << call.t;
+      EXPECT_NE(Stat(call, "gap_accepted"), 1.0) << "t = " << call.t;
       EXPECT_LT(std::abs(call.ego.d), 0.05) << "t = " << call.t;
     }
   }
@@ -278,7 +278,6 @@ TEST(IdmMobilClosedLoopTest, AbortsAStartedChangeWhenAFastVehicleClosesInFromBeh
   loop.agents.push_back(Agent{9, 1, p_target - 12.0, loop.ego().v + 10.0});
   const CallRecord& call = loop.Step();
   EXPECT_EQ(Stat(call, "changing_lane"), 0.0);
-  EXPECT_EQ(Stat(call, "mobil_safe"), 0.0);
   EXPECT_EQ(Stat(call, "aborts"), 1.0);
   EXPECT_LT(call.result.control.dtheta, 0.0);  // steering back to the centre
   // Back in its own lane until the vehicle has passed; no collision; it merges afterwards (20 s:
@@ -312,8 +311,9 @@ TEST(IdmMobilClosedLoopTest, FollowsItsLeaderInTheTargetLaneAtTheIdmEquilibriumG
 TEST(IdmMobilDecisionTest, AStartedChangeIsKeptInAGapTooSmallToStartIn) {
   const Road road = OnRamp();
   // Lane 1's p is x + 100 here. The follower in the target lane is 3 m/s slower than the ego,
-  // 9 m behind (bumper to bumper): MOBIL-safe and above min_gap_m = 2 m, but below the start
-  // gap min_gap_m + min_time_gap_s * 17 m/s = 10.5 m.
+  // 9 m behind (bumper to bumper): above keep_min_gap_m = 1.5 m and braking little behind the
+  // ego, but below the critical lag gap T_lag v_F = 1.2 s * 17 m/s (less the shrink at the
+  // urgency there) plus its anticipation.
   const double follower_p = 210.0 + 100.0 - 9.0 - 0.5 * (kEgoLength + 4.5);
   const std::vector<Agent> tight = {Agent{1, 1, follower_p, 17.0}, Agent{2, 1, 360.0, 22.0}};
   const EgoState in_change{210.0, 0.6, 20.0, 0};
@@ -325,8 +325,7 @@ TEST(IdmMobilDecisionTest, AStartedChangeIsKeptInAGapTooSmallToStartIn) {
   const PlanResult refused = fresh.Plan(ObserveAt(road, 0.0, in_change, held, tight, 0.1),
                                         PlanningBudget{});
   EXPECT_EQ(Stat(refused, "changing_lane"), 0.0);
-  EXPECT_EQ(Stat(refused, "gap_ok"), 0.0);
-  EXPECT_EQ(Stat(refused, "mobil_safe"), 1.0);
+  EXPECT_EQ(Stat(refused, "gap_accepted"), 0.0);
   EXPECT_LT(refused.control.dtheta, 0.0);  // back to its own centre
 
   IdmMobilPlanner committed;
@@ -334,6 +333,7 @@ TEST(IdmMobilDecisionTest, AStartedChangeIsKeptInAGapTooSmallToStartIn) {
       ObserveAt(road, 0.0, EgoState{190.0, 0.0, 20.0, 0}, EgoControl{}, wide, 0.1),
       PlanningBudget{});
   EXPECT_EQ(Stat(started, "changing_lane"), 1.0);
+  EXPECT_EQ(Stat(started, "gap_accepted"), 1.0);
   EXPECT_GT(started.control.dtheta, 0.0);
   const PlanResult kept = committed.Plan(ObserveAt(road, 1.0, in_change, held, tight, 0.1),
                                          PlanningBudget{});
@@ -346,6 +346,24 @@ TEST(IdmMobilDecisionTest, AStartedChangeIsKeptInAGapTooSmallToStartIn) {
       ObserveAt(road, 0.0, in_change, held, tight, 0.1), PlanningBudget{});
   EXPECT_EQ(after_reset.control.dtheta, refused.control.dtheta);
   EXPECT_EQ(after_reset.control.a, refused.control.a);
+}
+
+TEST(IdmMobilDecisionTest, AlignsWithAGapBehindWhenTheOneAlongsideIsTooSmall) {
+  const Road road = OnRamp();
+  // A platoon of three at 22 m/s, 12 m bumper to bumper (0.55 s: below T_lead and T_lag),
+  // its middle car alongside the ego; behind its last car the lane is open. The ego at 22 m/s
+  // reaches the open gap behind soonest (about 5.5 s braking; getting ahead of the platoon takes
+  // longer than the lane lasts): it brakes to fall back instead of waiting for the lane's end.
+  std::vector<Agent> platoon;
+  for (int i = 0; i < 3; ++i) platoon.push_back(Agent{i + 1, 1, 50.0 + 100.0 + i * 16.5, 22.0});
+  IdmMobilPlanner planner;
+  const PlanResult result = planner.Plan(
+      ObserveAt(road, 0.0, EgoState{60.0, 0.0, 22.0, 0}, EgoControl{}, platoon, 0.1),
+      PlanningBudget{});
+  EXPECT_EQ(Stat(result, "gap_rank"), 0.0);  // the gap behind the platoon
+  EXPECT_LT(Stat(result, "a_align_mps2"), -0.5);
+  EXPECT_LT(result.control.a, 0.0);
+  EXPECT_EQ(Stat(result, "changing_lane"), 0.0);
 }
 
 // ---------------------------------------------------------------- lateral controller
@@ -405,15 +423,12 @@ TEST(IdmMobilParamsTest, DefaultsAreValidAndDocumented) {
   std::string error;
   EXPECT_TRUE(params.IsValid(&error)) << error;
   EXPECT_EQ(params.v_des, 27.8);
-  EXPECT_EQ(params.politeness, 0.3);
-  EXPECT_EQ(params.b_safe, 4.0);
-  EXPECT_EQ(params.threshold, 0.2);
-  EXPECT_EQ(params.bias, 0.2);
+  // The calibrated gap-acceptance rule (planners/common/gap_acceptance.h).
+  EXPECT_EQ(params.acceptance.lead_time, 1.0);
+  EXPECT_EQ(params.acceptance.lag_time, 1.2);
+  EXPECT_EQ(params.acceptance.min_gap, 3.0);
   EXPECT_TRUE(params.end_of_lane_obstacle);
   EXPECT_TRUE(params.Idm().IsValid());
-  const MobilParams mobil = params.Mobil(Side::kLeft);
-  ASSERT_TRUE(mobil.preferred_side.has_value());
-  EXPECT_EQ(*mobil.preferred_side, Side::kLeft);
 
   IdmMobilParams bad;
   bad.a_min = 0.5;
@@ -424,19 +439,20 @@ TEST(IdmMobilParamsTest, DefaultsAreValidAndDocumented) {
 
 TEST(IdmMobilParamsTest, ReadsKnownKeysWithUnitsAndDegrees) {
   const auto planner = MakeIdmMobilPlanner(
-      Params("politeness: 0.5\nv_des_mps: 30\ndtheta_max_deg: 4\nend_of_lane_obstacle: false\n"));
+      Params("acceptance: {lag_time_s: 1.5}\nv_des_mps: 30\ndtheta_max_deg: 4\n"
+             "end_of_lane_obstacle: false\n"));
   ASSERT_NE(planner, nullptr);
   EXPECT_EQ(planner->type(), "idm_mobil");
   const auto& params = dynamic_cast<const IdmMobilPlanner&>(*planner).params();
-  EXPECT_EQ(params.politeness, 0.5);
+  EXPECT_EQ(params.acceptance.lag_time, 1.5);
   EXPECT_EQ(params.v_des, 30.0);
   EXPECT_DOUBLE_EQ(params.dtheta_max, 4.0 * kPi / 180.0);
   EXPECT_FALSE(params.end_of_lane_obstacle);
-  EXPECT_EQ(params.b_safe, 4.0);  // untouched default
+  EXPECT_EQ(params.acceptance.lead_time, 1.0);  // untouched default
   // The writer's output reads back to the same values.
   const IdmMobilParams again =
       yaml::LoadYamlString<IdmMobilParams>(yaml::SaveYamlString(params), "saved.yaml");
-  EXPECT_EQ(again.politeness, params.politeness);
+  EXPECT_EQ(again.acceptance.lag_time, params.acceptance.lag_time);
   EXPECT_EQ(again.dtheta_max, params.dtheta_max);
   EXPECT_EQ(again.end_of_lane_obstacle, params.end_of_lane_obstacle);
 }
@@ -444,13 +460,13 @@ TEST(IdmMobilParamsTest, ReadsKnownKeysWithUnitsAndDegrees) {
 TEST(IdmMobilParamsTest, AbsentParamsGiveTheDefaults) {
   const auto planner = MakeIdmMobilPlanner(yaml::RawNode{});
   const auto& params = dynamic_cast<const IdmMobilPlanner&>(*planner).params();
-  EXPECT_EQ(params.politeness, IdmMobilParams{}.politeness);
-  EXPECT_EQ(params.min_gap, IdmMobilParams{}.min_gap);
+  EXPECT_EQ(params.acceptance.lag_time, IdmMobilParams{}.acceptance.lag_time);
+  EXPECT_EQ(params.keep_min_gap, IdmMobilParams{}.keep_min_gap);
 }
 
 TEST(IdmMobilParamsTest, UnknownKeyIsAnErrorNamingFileLineAndKey) {
   try {
-    MakeIdmMobilPlanner(Params("politeness: 0.3\npolitness: 0.4\n"));
+    MakeIdmMobilPlanner(Params("v_des_mps: 30\npolitness: 0.4\n"));
     FAIL() << "expected yaml::YamlError";
   } catch (const yaml::YamlError& error) {
     const std::string what = error.what();
@@ -462,7 +478,8 @@ TEST(IdmMobilParamsTest, UnknownKeyIsAnErrorNamingFileLineAndKey) {
 
 TEST(IdmMobilParamsTest, BadValuesAreErrors) {
   EXPECT_THROW(MakeIdmMobilPlanner(Params("a_min_mps2: 1.0\n")), yaml::YamlError);
-  EXPECT_THROW(MakeIdmMobilPlanner(Params("b_safe_mps2: 0\n")), yaml::YamlError);
+  EXPECT_THROW(MakeIdmMobilPlanner(Params("acceptance: {lag_brake_mps2: 0}\n")),
+               yaml::YamlError);
   EXPECT_THROW(MakeIdmMobilPlanner(Params("dtheta_max_deg: 90\n")), yaml::YamlError);
   EXPECT_THROW(MakeIdmMobilPlanner(Params("v_des_mps: \"30\"\n")), yaml::YamlError);
   EXPECT_THROW(MakeIdmMobilPlanner(Params("end_of_lane_obstacle: 2\n")), yaml::YamlError);

@@ -473,3 +473,16 @@ TEST(OmplSstWarmStartTest, ThePreviousPlanCarriesOnWhenTheSearchHasNoTime) {
 
 }  // namespace
 }  // namespace merge
+namespace merge { namespace {
+TEST(ZzDebug, Blocked) {
+  const Road road = OnRamp();
+  ClosedLoop loop(road, EgoState{150.0, 0.0, 15.0, 0});
+  int id = 0;
+  for (double p = 2.0; p < road.lane(1).length() - 2.0; p += 4.5 + 1.5) loop.agents.push_back(Agent{id++, 1, p, 0.0});
+  for (int i = 0; i < 22; ++i) {
+    const CallRecord& c = loop.Step();
+    printf("t=%.0f p=%.2f d=%.2f v=%.2f a=%.3f dth=%.4f src=%g found=%g safe=%g seeds=%g valid=%g gaps=%g\n", c.t, c.ego.p, c.ego.d, c.ego.v, c.result.control.a, c.result.control.dtheta,
+      Stat(c.result,"plan_source"), Stat(c.result,"plan_found"), Stat(c.result,"fallback_safe_s"), Stat(c.result,"rule_seeds"), Stat(c.result,"rule_seeds_valid"), Stat(c.result,"reachable_gaps"));
+  }
+}
+}}
