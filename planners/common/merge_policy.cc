@@ -205,10 +205,15 @@ EgoControl DecideMerge(const MergeScene& scene, const MergePolicyParams& params,
     if (state->Changing()) {
       const GapCheck keep = CheckGap(q.p, s.v, ego.length, next.leader, next.follower, t,
                                      frame.urgency, params.acceptance);
+      // Once the ego reaches into the next lane, turning back does not undo the cut-in (the
+      // follower has reacted or will hit either way): only a closed gap aborts then.
+      const Lane& lane = scene.road().lane(s.lane);
+      const double toward = scene.side() == Side::kLeft ? s.d : -s.d;
+      const bool reaches_in = toward + 0.5 * ego.width > 0.5 * lane.WidthFast(s.p);
       const bool keep_ok = keep.lead_gap >= params.keep_min_gap &&
                            keep.lag_gap >= params.keep_min_gap &&
-                           keep.follower_brake <= params.keep_brake &&
-                           keep.own_brake <= params.keep_brake;
+                           (reaches_in || (keep.follower_brake <= params.keep_brake &&
+                                           keep.own_brake <= params.keep_brake));
       if (!keep_ok) {
         state->from_lane = state->to_lane = -1;
         ++state->aborts;

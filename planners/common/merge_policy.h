@@ -19,8 +19,9 @@
 //     gap: only that one) is checked by the gap-acceptance rule at the current urgency
 //       u = 1 - (deadline - reserve - p) / (deadline - reserve - change_from);
 //     accepted, the change starts and is kept until the lane switch unless a bumper gap falls
-//     below keep_min_gap_m or the follower's / own IDM braking exceeds keep_brake_mps2 (abort:
-//     back to the own lane's centre).
+//     below keep_min_gap_m or -- while the ego's rectangle does not yet reach into the next lane
+//     -- the braking the follower / the ego would need exceeds keep_brake_mps2 (abort: back to
+//     the own lane's centre).
 //  4. Lateral: LateralHeadingCommand towards the next lane's centre while changing, else the own
 //     lane's centre. Longitudinal: the minimum of the terms above, rate-limited by max_jerk_mps3
 //     except when braking harder than IDM's comfortable deceleration is demanded.

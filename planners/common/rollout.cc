@@ -51,6 +51,9 @@ RolloutResult RolloutMerge(const MergeScene& scene, const MergePolicyParams& par
   };
   const double p_start = next_p(start.state);
   EgoControl control{start.a, start.dtheta};
+  // Vehicles that ran into the ego from behind: the constant-speed prediction drives them on
+  // through it, and they are not judged again once their centre passes the ego's.
+  std::vector<int> hit_from_behind;
   double previous_a = start.a;
   for (int k = 0; k < steps; ++k) {
     const double t = k * rollout.step;
@@ -77,7 +80,7 @@ RolloutResult RolloutMerge(const MergeScene& scene, const MergePolicyParams& par
       result.merged = true;
       result.merge_time = t_end;
     }
-    if (result.collision) continue;  // the rest only until the first collision
+    if (result.collision_at_fault || result.off_road || result.past_end) continue;
 
     // ---- Road and the lane's end.
     if (CheckRoadBounds(road, ego.state, control.dtheta, ego.length, ego.width) !=
@@ -90,7 +93,8 @@ RolloutResult RolloutMerge(const MergeScene& scene, const MergePolicyParams& par
       result.past_end = true;
       result.failure_time = std::min(result.failure_time, t_end);
     }
-    // ---- Collisions.
+    // ---- Collisions. One from behind while keeping the lane is not the ego's doing (and the
+    // constant-speed prediction does not let anyone brake): it is recorded, the check goes on.
     const OrientedBox ego_box = BoxAt(pose, ego.length, ego.width);
     const Vec2 forward(std::cos(pose.heading), std::sin(pose.heading));
     for (const PredictedObstacle& obstacle : scene.obstacles()) {
@@ -101,14 +105,22 @@ RolloutResult RolloutMerge(const MergeScene& scene, const MergePolicyParams& par
       const Vec2 heading = lane.HeadingFast(p);
       const OrientedBox box{centre, std::atan2(heading.y(), heading.x()), obstacle.length,
                             obstacle.width};
-      if (BoxesOverlap(ego_box, box)) {
+      if (!BoxesOverlap(ego_box, box)) continue;
+      if (std::find(hit_from_behind.begin(), hit_from_behind.end(), obstacle.track_id) !=
+          hit_from_behind.end()) {
+        continue;
+      }
+      if (!result.collision) {
         result.collision = true;
         result.collision_time = t_end;
+      }
+      const bool ahead = (centre - pose.position).dot(forward) > 0.0;
+      if (ahead || state.Changing()) {
+        result.collision_at_fault = true;
         result.failure_time = std::min(result.failure_time, t_end);
-        const bool ahead = (centre - pose.position).dot(forward) > 0.0;
-        result.collision_at_fault = ahead || state.Changing();
         break;
       }
+      hit_from_behind.push_back(obstacle.track_id);
     }
     // ---- TTC in each lane the ego's rectangle reaches into.
     for (const int lane_index : {scene.source_lane(), scene.next_lane()}) {

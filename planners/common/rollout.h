@@ -25,15 +25,15 @@ struct RolloutResult {
   std::vector<EgoState> states;      ///< after each step (states[0] the start)
   std::vector<EgoControl> controls;  ///< held over each step
   std::vector<PlannedPoint> trajectory;  ///< global points at each step
-  bool collision = false;
-  bool collision_at_fault = false;  ///< the vehicle hit is ahead of the ego, or the ego was
-                                    ///< changing lanes
-  double collision_time = std::numeric_limits<double>::infinity();
+  bool collision = false;           ///< any overlap with a predicted vehicle
+  double collision_time = std::numeric_limits<double>::infinity();  ///< the first one's [s]
+  bool collision_at_fault = false;  ///< an overlap with a vehicle ahead of the ego, or while the
+                                    ///< ego was changing lanes
   bool off_road = false;            ///< the ego's rectangle left the road
   bool past_end = false;            ///< still in the source lane beyond its deadline
-  /// When the first collision, road exit or pass of the lane's end happened [s] (inf: none).
+  /// When the first at-fault collision, road exit or pass of the lane's end happened [s].
   double failure_time = std::numeric_limits<double>::infinity();
-  bool Feasible() const { return !collision && !off_road && !past_end; }
+  bool Feasible() const { return !collision_at_fault && !off_road && !past_end; }
   bool merged = false;              ///< reached the next lane (or started in the target lane)
   double merge_time = std::numeric_limits<double>::infinity();
   double progress = 0.0;            ///< distance along the next lane's p [m]

@@ -662,13 +662,20 @@ PlanResult OmplSstPlanner::DoPlan(const Observation& observation, const Planning
       proposals.push_back(stay);
     }
     const RolloutParams rollout_params{model.horizon, period, period};
+    std::vector<std::vector<PlanMotion>> plans;
     for (const MergeProposal& proposal : proposals) {
       const RolloutResult rollout = RolloutMerge(scene, policy, proposal, MergePolicyState{},
                                                  policy_ego, limits, rollout_params);
-      seeds.push_back(ReplayPlan(problem, start,
-                                 SeedPlan(rollout, problem, start, model.max_dtheta_change,
-                                          max_periods),
-                                 period, /*stop_at_goal=*/true));
+      std::vector<PlanMotion> plan =
+          SeedPlan(rollout, problem, start, model.max_dtheta_change, max_periods);
+      // Proposals often coincide (no gap open: the policy's own choice is to keep the lane).
+      if (std::find(plans.begin(), plans.end(), plan) != plans.end()) continue;
+      seeds.push_back(ReplayPlan(problem, start, plan, period, /*stop_at_goal=*/true));
+      if (getenv("DBG_SEEDS")) { const Replay& r = seeds.back(); fprintf(stderr, "seed gap=%d merge=%d periods=%d complete=%d goal=%d |", proposal.gap ? proposal.gap->rank : -1, proposal.merge, r.periods(), r.complete, r.goal);
+        for (const auto& st : r.states) fprintf(stderr, " (t%.0f p%.1f d%.2f v%.1f th%.3f)", st.t, st.p, st.d, st.v, st.dtheta);
+        fprintf(stderr, "\n   rollout:"); for (std::size_t k = 0; k < rollout.controls.size(); ++k) fprintf(stderr, " (l%d p%.1f d%.2f v%.1f | a%.2f th%.3f)", rollout.states[k].lane, rollout.states[k].p, rollout.states[k].d, rollout.states[k].v, rollout.controls[k].a, rollout.controls[k].dtheta);
+        fprintf(stderr, "\n"); }
+      plans.push_back(std::move(plan));
     }
   }
   int seeds_valid = 0;
@@ -840,19 +847,26 @@ PlanResult OmplSstPlanner::DoPlan(const Observation& observation, const Planning
   }
   const bool plan_found = chosen != nullptr;
 
-  // ---- None: the plan that stays valid for the most periods (then the cheapest), cut at its
-  // first invalid period. A plan that ends valid is a safe start even if it misses the goal: the
-  // next call replans from where it leads (and re-checks it as the warm start).
+  // ---- None: the plan that keeps the ego on the road and clear of the traffic longest -- its
+  // valid periods (cut at the first invalid one) plus how long braking as hard as allowed after
+  // them stays clear (ClearTime over terminal_check_s), so that a plan ending just before a
+  // collision or the lane's end does not count as safe -- then the cheapest. A plan that ends
+  // valid is a safe start even if it misses the goal: the next call replans from where it leads
+  // (and re-checks it as the warm start).
   if (!plan_found) {
     const Replay* safest = nullptr;
+    double safest_time = 0.0;
     const auto consider_safe = [&](const Replay& replay, int from) {
       if (replay.periods() < 1) return;
-      if (safest != nullptr && (replay.periods() < safest->periods() ||
-                                (replay.periods() == safest->periods() &&
-                                 !(replay.cost < safest->cost)))) {
+      const double time = replay.periods() * period +
+                          problem.ClearTime(replay.states.back(), limits.a_min,
+                                            model.terminal_check);
+      if (safest != nullptr && (time < safest_time - 1e-9 ||
+                                (time < safest_time + 1e-9 && !(replay.cost < safest->cost)))) {
         return;
       }
       safest = &replay;
+      safest_time = time;
       source = from;
     };
     if (sst_approximate) consider_safe(*sst_approximate, kSourceSst);
@@ -860,7 +874,7 @@ PlanResult OmplSstPlanner::DoPlan(const Observation& observation, const Planning
     for (const Replay& seed : seeds) consider_safe(seed, kSourceRuleSeed);
     if (safest != nullptr) {
       chosen = &safest->plan;
-      stats["fallback_safe_s"] = safest->periods() * period;
+      stats["fallback_safe_s"] = safest_time;
     }
   }
 

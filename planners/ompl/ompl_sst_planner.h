@@ -161,6 +161,7 @@ struct PlanMotion {
   double a = 0.0;
   double dtheta_change = 0.0;
   int periods = 1;
+  bool operator==(const PlanMotion&) const = default;
 };
 
 /// The "ompl_sst" planner.
@@ -177,13 +178,13 @@ class OmplSstPlanner : public Planner {
   void DoReset(std::uint64_t seed, const ScenarioContext& context) override;
   /// Stats: "nodes_sampled" (SST iterations), "propagations" (control propagations tried),
   /// "solution_found" (SST reached the goal, 0/1), "sst_cost" (SST's best; absent if none),
-  /// "rule_seeds" (seeds rolled out), "rule_seeds_valid" (of them, goal-reaching),
+  /// "rule_seeds" (distinct seed plans), "rule_seeds_valid" (of them, goal-reaching),
   /// "reachable_gaps" (ReachableGaps from the start), "plan_found" (a goal-reaching plan existed
   /// this call, 0/1), "fallback" (= 1 - plan_found), "plan_source" (of the executed control: 0
   /// SST, 1 warm start, 2 rule seed, 3 braking), "warm_start_used" (plan_source == 1, 0/1),
   /// "failure_rate" (calls without a goal-reaching plan / calls, since Reset), "solution_cost"
   /// (cost of the executed goal-reaching plan; absent on fallback), "fallback_safe_s" (how long
-  /// the executed fallback plan stays valid; absent otherwise), "time_limited" (the wall clock
+  /// the executed fallback plan and braking after it stay clear; absent otherwise), "time_limited" (the wall clock
   /// ended the search, 0/1), "plan_duration_s", "plan_segments" (motions of the executed plan;
   /// absent when braking), "merge_lane_end_m" (distance to the merge lane's end; absent in the
   /// target lane), "start_invalid" (0/1: the present state already violates the margins).

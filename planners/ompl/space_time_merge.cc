@@ -355,6 +355,20 @@ bool SpaceTimeMergeProblem::InGoal(const SpaceTimeState& state, double* distance
   return true;
 }
 
+double SpaceTimeMergeProblem::ClearTime(const SpaceTimeState& state, double a,
+                                        double duration) const {
+  const int steps = static_cast<int>(std::ceil(duration / traffic_->step() - 1e-9));
+  SpaceTimeState s = state;
+  for (int j = 1; j <= steps; ++j) {
+    s = Propagate(s, EgoControl{a, 0.0}, traffic_->step());
+    if (!corridor_->Inside(s.p, s.d, s.dtheta, ego_length_, ego_width_) ||
+        Collides(s, StepIndex(s.t))) {
+      return (j - 1) * traffic_->step();
+    }
+  }
+  return duration;
+}
+
 double SpaceTimeMergeProblem::MotionCost(const SpaceTimeState& from,
                                          const SpaceTimeState& to) const {
   const double T = to.t - from.t;

@@ -186,6 +186,13 @@ class SpaceTimeMergeProblem {
   /// gets a non-negative measure of how far the state is from the goal (0 inside).
   bool InGoal(const SpaceTimeState& state, double* distance = nullptr) const;
 
+  /// How long [s], up to `duration`, the ego stays on the road and clear of the predicted vehicles
+  /// after `state` when it holds acceleration `a` (a stop if a < 0) with the heading along the
+  /// target lane, checked as the goal's terminal check (InGoal). A plan that misses the goal is
+  /// only as safe as what can follow its end: the fallback ranks plans by their valid time plus
+  /// this.
+  double ClearTime(const SpaceTimeState& state, double a, double duration) const;
+
   /// Cost of the motion from `from` to `to` (one constant control, the one stored in `to`):
   ///   T [w_lateral mean|d| + w_speed (mean v - v_des)^2 + w_accel a^2 + w_dtheta dtheta^2]
   ///   + [w_jerk (a - a_from)^2 + w_dtheta_rate (dtheta - dtheta_from)^2] / T,  T = to.t - from.t,

@@ -138,7 +138,11 @@ PlanResult PdmRulesPlanner::DoPlan(const Observation& given, const PlanningBudge
     score.feasible = r.Feasible();
     score.first_failure = r.failure_time;
     score.progress = std::max(0.0, r.progress) / best_progress;
-    score.ttc = std::min(1.0, std::min(r.min_ttc_front, r.min_ttc_rear) / params_.ttc_ok);
+    // A predicted collision from behind (not the ego's fault) leaves the proposal feasible but
+    // takes its TTC term.
+    score.ttc = r.collision ? 0.0
+                            : std::min(1.0, std::min(r.min_ttc_front, r.min_ttc_rear) /
+                                                params_.ttc_ok);
     score.merge = r.merged ? 1.0 : 0.0;
     score.comfort = r.max_abs_accel <= params_.comfort_accel &&
                             r.max_abs_jerk <= params_.comfort_jerk

@@ -12,13 +12,15 @@
 // plus one proposal that keeps the lane and stops before its end. Each is rolled out over
 // horizon_s against the others predicted at constant speed (planners/common/rollout.h) and
 // scored as PDM scores, multiplicative penalties times a weighted average:
-//   score = [no collision] [on the road] [not past the lane's end]
+//   score = [no at-fault collision] [on the road] [not past the lane's end]
 //           * (w_progress P + w_ttc T + w_merge M + w_comfort C) / (sum of the weights),
 //   P = progress along the target lane / the best proposal's, T = min(1, TTC / ttc_ok_s) with
 //   TTC the smallest time to collision to a leader or from a follower in a lane the ego
 //   reaches into, M = 1 if the ego is in the target lane by the horizon (else 0), C = 1 if
-//   |a| <= comfort_accel_mps2 and |jerk| <= comfort_jerk_mps3 (else 0). A collision with a
-//   follower counts like any other: replayed traffic does not yield. If every proposal fails a
+//   |a| <= comfort_accel_mps2 and |jerk| <= comfort_jerk_mps3 (else 0). At fault, as in PDM:
+//   the vehicle hit is ahead of the ego, or the ego was changing lanes; being hit from behind
+//   in the own lane (the constant-speed prediction lets nobody brake) sets T = 0 instead. If
+//   every proposal fails a
 //   penalty, the one whose first failure comes latest is taken. The previous call's gap gets
 //   hysteresis_bonus (no dithering between equal gaps). The chosen proposal's first decision is
 //   executed, and its state (a change started, the gap) carried to the next call.

@@ -478,7 +478,7 @@ TEST(IdmMobilParamsTest, UnknownKeyIsAnErrorNamingFileLineAndKey) {
 
 TEST(IdmMobilParamsTest, BadValuesAreErrors) {
   EXPECT_THROW(MakeIdmMobilPlanner(Params("a_min_mps2: 1.0\n")), yaml::YamlError);
-  EXPECT_THROW(MakeIdmMobilPlanner(Params("acceptance: {lag_brake_mps2: 0}\n")),
+  EXPECT_THROW(MakeIdmMobilPlanner(Params("acceptance: {lag_brake_mps2: -1}\n")),
                yaml::YamlError);
   EXPECT_THROW(MakeIdmMobilPlanner(Params("dtheta_max_deg: 90\n")), yaml::YamlError);
   EXPECT_THROW(MakeIdmMobilPlanner(Params("v_des_mps: \"30\"\n")), yaml::YamlError);

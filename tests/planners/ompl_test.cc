@@ -14,6 +14,7 @@
 #include "models/collision.h"
 #include "models/vehicle_models.h"
 #include "planners/ompl/ompl_sst_planner.h"
+#include "planners/common/rollout.h"
 #include "planners/ompl/space_time_merge.h"
 #include "planners/registry.h"
 #include "scenarios/yaml_fields.h"
@@ -474,15 +475,51 @@ TEST(OmplSstWarmStartTest, ThePreviousPlanCarriesOnWhenTheSearchHasNoTime) {
 }  // namespace
 }  // namespace merge
 namespace merge { namespace {
-TEST(ZzDebug, Blocked) {
+void Dense(double spacing, double v, double ego_x, double ego_v, bool seeds, int iters, double offset, int n = 20) {
   const Road road = OnRamp();
-  ClosedLoop loop(road, EgoState{150.0, 0.0, 15.0, 0});
+  OmplSstParams params = TestParams();
+  params.max_iterations = iters;
+  params.rule_seeds = seeds;
+  if (getenv("TAU")) params.seed_policy.tau = atof(getenv("TAU"));
+  ClosedLoop loop(road, EgoState{ego_x, 0.0, ego_v, 0}, params);
   int id = 0;
-  for (double p = 2.0; p < road.lane(1).length() - 2.0; p += 4.5 + 1.5) loop.agents.push_back(Agent{id++, 1, p, 0.0});
-  for (int i = 0; i < 22; ++i) {
+  for (double p = offset; p < 900.0; p += spacing) loop.agents.push_back(Agent{id++, 1, p, v});
+  for (int i = 0; i < n; ++i) {
     const CallRecord& c = loop.Step();
-    printf("t=%.0f p=%.2f d=%.2f v=%.2f a=%.3f dth=%.4f src=%g found=%g safe=%g seeds=%g valid=%g gaps=%g\n", c.t, c.ego.p, c.ego.d, c.ego.v, c.result.control.a, c.result.control.dtheta,
-      Stat(c.result,"plan_source"), Stat(c.result,"plan_found"), Stat(c.result,"fallback_safe_s"), Stat(c.result,"rule_seeds"), Stat(c.result,"rule_seeds_valid"), Stat(c.result,"reachable_gaps"));
+    double min_p = 1e9; for (const Agent& ag : loop.agents) min_p = std::min(min_p, ag.p);
+    if (min_p - spacing >= 0.0) loop.agents.push_back(Agent{id++, 1, min_p - spacing, v});
+    double rear = 1e9, front = 1e9;
+    const double ex = loop.ego_x();
+    for (std::size_t k = 0; k < loop.agents.size(); ++k) { double dx = loop.AgentX(k) - ex; if (dx < 0) rear = std::min(rear, -dx); else front = std::min(front, dx); }
+    printf("t=%.0f lane=%d p=%.2f d=%.2f v=%.2f a=%.3f dth=%.4f src=%g found=%g sst=%g safe=%g seeds=%g valid=%g gaps=%g fr=%.2f rear=%.1f front=%.1f\n", c.t, c.ego.lane, c.ego.p, c.ego.d, c.ego.v, c.result.control.a, c.result.control.dtheta,
+      Stat(c.result,"plan_source"), Stat(c.result,"plan_found"), Stat(c.result,"solution_found"), Stat(c.result,"fallback_safe_s"), Stat(c.result,"rule_seeds"), Stat(c.result,"rule_seeds_valid"), Stat(c.result,"reachable_gaps"), Stat(c.result,"failure_rate"), rear, front);
+  }
+  printf("collisions=%d offroad=%d lane=%d\n", loop.collisions(), loop.off_road_steps(), loop.ego().lane);
+}
+TEST(ZzDebug, Dense) {
+  for (bool seeds : {false, true}) { printf("seeds=%d\n", seeds); Dense(75.0, 25.0, 60.0, 25.0, seeds, 50, 122.5, 16); }
+}
+}}
+
+namespace merge { namespace {
+void Roll(double spacing, double v, double ego_x, double ego_v, double offset) {
+  const Road road = OnRamp();
+  std::vector<Agent> agents; int id = 0;
+  for (double p = offset; p < 900.0; p += spacing) agents.push_back(Agent{id++, 1, p, v});
+  const Observation obs = ObserveAt(road, 0.0, EgoState{ego_x, 0.0, ego_v, 0}, EgoControl{}, agents, kPeriod);
+  MergePolicyParams policy; policy.dtheta_rate_max = std::min(policy.dtheta_rate_max, 0.035);
+  const MergeScene scene(obs, 1, policy.Scene());
+  const PolicyEgo pe{obs.ego.state, 0.0, 0.0, kEgoLength, kEgoWidth};
+  const auto gaps = ReachableGaps(scene, policy, pe, obs.limits);
+  printf("spacing %g v %g: %zu gaps\n", spacing, v, gaps.size());
+  std::vector<MergeProposal> props = {MergeProposal{}};
+  for (auto& g : gaps) { MergeProposal m; m.gap = g.gap; props.push_back(m); printf("  gap rank %d time %g\n", g.gap->rank, g.time); }
+  for (auto& pr : props) {
+    for (double h : {10.0, 20.0}) {
+    RolloutResult r = RolloutMerge(scene, policy, pr, MergePolicyState{}, pe, obs.limits, RolloutParams{h, 1.0, 1.0});
+    printf("  prop gap=%d h=%g merged=%d at %g feasible=%d coll=%d past=%d off=%d v_end=%.1f\n", pr.gap ? pr.gap->rank : -1, h, r.merged, r.merge_time, r.Feasible(), r.collision, r.past_end, r.off_road, r.end_speed);
+    }
   }
 }
+TEST(ZzDebug, Roll) { Roll(70, 25, 60, 25, 55); Roll(60, 22, 60, 22, 30); Roll(80, 22, 60, 22, 125);}
 }}
