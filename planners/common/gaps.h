@@ -3,7 +3,9 @@
 // shared by idm_mobil, pdm_rules, mpc and ompl_sst, and the rule planners' question of when the
 // ego can first be inside a gap's window.
 
+#include <functional>
 #include <limits>
+#include <utility>
 #include <vector>
 
 #include "planners/common/lane_traffic.h"
@@ -62,5 +64,14 @@ double EarliestAlignment(const std::vector<LaneVehicle>& vehicles, const Gap& ga
                          const LongitudinalReach& reach, double ego_length, double lead,
                          double lag, double p_limit, double horizon, double step,
                          double t0 = 0.0, double* aim = nullptr);
+
+/// As above, with the lead / lag gaps depending on where the ego would be (a forced merge
+/// accepts smaller gaps further down the lane): `required(p)` gives {lead, lag} [m] for an ego
+/// centre at next-lane p, evaluated where the ego's reach ends at each time (the most urgent
+/// point it could be at; the acceptance rule decides at the time itself).
+double EarliestAlignment(const std::vector<LaneVehicle>& vehicles, const Gap& gap,
+                         const LongitudinalReach& reach, double ego_length,
+                         const std::function<std::pair<double, double>(double)>& required,
+                         double p_limit, double horizon, double step, double t0 = 0.0);
 
 }  // namespace merge

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <tuple>
+#include <utility>
 
 namespace merge {
 namespace {
@@ -15,6 +17,10 @@ constexpr double kAlignmentStep = 0.5;  // grid of the earliest-alignment search
 // A driver creeping slower than this waits for a gap unless it stands at the lane's end.
 constexpr double kCreepSpeed = 1.0;        // [m/s]
 constexpr double kCreepUrgency = 0.9;
+// The approach to a gap's window: a = k_p (p* - p) + k_v (v* - v), critically damped
+// (k_v = 2 sqrt(k_p)); k_p = 0.25 / s^2 closes a 20 m offset in about 5 s.
+constexpr double kAlignPosition = 0.25;  // [1/s^2]
+constexpr double kAlignSpeed = 1.0;      // [1/s]
 // Aim this far inside an open-ended window [m].
 constexpr double kOpenWindowMargin = 5.0;
 
@@ -145,12 +151,26 @@ std::vector<ReachableGap> ReachableGaps(const MergeScene& scene, const MergePoli
   reach.a_brake = std::max(-params.align_brake, limits.a_min);
   reach.v_max = std::max(params.v_max, ego.state.v);
   const std::vector<LaneVehicle>& vehicles = scene.next_vehicles();
+  // Urgency at a next-lane position: it grows as the ego moves down the lane, so a gap too small
+  // now may be acceptable where the ego will meet it.
+  const double from_next = std::isfinite(scene.change_from()) && std::isfinite(frame.p_limit)
+                               ? scene.ToNext(std::min(scene.change_from(), frame.p_limit - 1.0),
+                                              0.0).p
+                               : q.p;
+  const auto urgency_at = [&](double p_next) {
+    if (!std::isfinite(p_limit_next)) return 0.0;
+    return std::clamp(1.0 - (p_limit_next - p_next) / std::max(p_limit_next - from_next, 1.0),
+                      frame.urgency, 1.0);
+  };
   for (const Gap& gap : scene.gaps()) {
     const double v_follower = gap.follower >= 0 ? vehicles[gap.follower].v : 0.0;
     const double v_gap = gap.leader >= 0 ? vehicles[gap.leader].v : ego.state.v;
-    const double lead = params.acceptance.CriticalLead(v_gap, frame.urgency);
-    const double lag = params.acceptance.CriticalLag(v_follower, frame.urgency);
-    const double when = EarliestAlignment(vehicles, gap, reach, ego.length, lead, lag,
+    const auto required = [&](double p_next) {
+      const double u = urgency_at(p_next);
+      return std::pair<double, double>{params.acceptance.CriticalLead(v_gap, u),
+                                       params.acceptance.CriticalLag(v_follower, u)};
+    };
+    const double when = EarliestAlignment(vehicles, gap, reach, ego.length, required,
                                           p_limit_next, params.gap_horizon, kAlignmentStep, t);
     if (std::isfinite(when)) result.push_back(ReachableGap{&gap, when});
   }
@@ -198,7 +218,15 @@ EgoControl DecideMerge(const MergeScene& scene, const MergePolicyParams& params,
       if (!scene.source_ends() || !std::isfinite(scene.deadline())) return kInf;
       const double obstacle = scene.deadline() - (changing ? 0.0 : frame.reserve);
       stat("end_gap_m", obstacle - (s.p + 0.5 * ego.length));
-      return Floored(IdmAcceleration(s.v, 0.0, obstacle - (s.p + 0.5 * ego.length), idm));
+      // Not IDM's comfortable approach (it starts braking ~100 m early and keeps the ego from
+      // matching the target lane's speed): brake only once stopping at the obstacle needs
+      // align_brake, then with what stopping there needs (a constant deceleration if nothing
+      // changes). The gap is taken one hold ahead, so a long control period still stops in time.
+      const double gap = obstacle - (s.p + 0.5 * ego.length) - s.v * period - params.d_min;
+      if (gap <= 0.0) return s.v > 0.0 ? limits.a_min : 0.0;
+      const double needed = s.v * s.v / (2.0 * gap);
+      if (needed < params.align_brake) return kInf;
+      return -needed;
     };
 
     // ---- A started change: keep it or abort.
@@ -259,24 +287,31 @@ EgoControl DecideMerge(const MergeScene& scene, const MergePolicyParams& params,
         const LaneVehicle* gap_follower =
             gap->follower >= 0 ? &next_vehicles[gap->follower] : nullptr;
         const double scale = proposal.acceptance_scale;
-        const double lead = scale * params.acceptance.CriticalLead(
-                                        gap_leader != nullptr ? gap_leader->v : s.v,
-                                        frame.urgency);
-        const double lag = scale * params.acceptance.CriticalLag(
-                                       gap_follower != nullptr ? gap_follower->v : 0.0,
-                                       frame.urgency);
-        const GapWindow window = WindowAt(next_vehicles, *gap, t, ego.length, lead, lag);
+        // The window at the current urgency; if the gap is too small for it, the window it
+        // will have further down the lane (u = 1), where the rule may accept it.
+        const auto window_at_urgency = [&](double u) {
+          const double lead = scale * params.acceptance.CriticalLead(
+                                          gap_leader != nullptr ? gap_leader->v : s.v, u);
+          const double lag = scale * params.acceptance.CriticalLag(
+                                         gap_follower != nullptr ? gap_follower->v : 0.0, u);
+          return std::pair<double, double>{lead, lag};
+        };
+        auto [lead, lag] = window_at_urgency(frame.urgency);
+        GapWindow window = WindowAt(next_vehicles, *gap, t, ego.length, lead, lag);
+        if (window.Empty()) {
+          std::tie(lead, lag) = window_at_urgency(1.0);
+          window = WindowAt(next_vehicles, *gap, t, ego.length, lead, lag);
+        }
         // ---- Alignment.
         const double v_gap =
             (gap_leader != nullptr ? gap_leader->v : std::max(params.v_des, s.v)) +
             proposal.speed_offset;
         double a_align;
         if (!window.Empty() && q.p >= window.lo && q.p <= window.hi) {
+          // Inside: match the gap's speed (not IDM behind its leader: IDM's desired gap at
+          // highway speed is larger than the accepted lead gap and would push the ego out).
           a_align = gap_leader != nullptr ? params.k_speed * (v_gap - s.v)
                                           : IdmAcceleration(s.v, 0.0, kIdmFreeRoadGap, idm);
-          if (gap_leader != nullptr) {
-            a_align = std::min(a_align, IdmBehind(q.p, s.v, ego.length, gap_leader, t, idm));
-          }
         } else {
           // Head for a point inside the window: at the alignment time if the window is empty
           // or out of reach now, else the nearer end of the window (moved inside).
@@ -294,16 +329,16 @@ EgoControl DecideMerge(const MergeScene& scene, const MergePolicyParams& params,
             // The window's own motion is in target_p already (a point at t + horizon).
             a_align = 2.0 * (target_p - q.p - s.v * horizon) / (horizon * horizon);
           } else {
+            // A critically damped approach to a point inside the window (the window moves at
+            // the speed of the vehicle bounding it on the ego's side): speed matching first.
             const double width = window.hi - window.lo;
             const double margin = std::isfinite(width) ? std::min(kOpenWindowMargin, 0.3 * width)
                                                        : kOpenWindowMargin;
             target_p = q.p < window.lo ? window.lo + margin : window.hi - margin;
-            // The window moves at the speed of the vehicle that bounds it on that side.
             const LaneVehicle* bound = q.p < window.lo ? gap_follower : gap_leader;
-            const double v_bound = bound != nullptr ? bound->v : v_gap;
-            horizon = std::max(gap_time > 0.0 ? gap_time : 0.0, 2.0);
-            a_align = 2.0 * (target_p + v_bound * horizon - q.p - s.v * horizon) /
-                      (horizon * horizon);
+            const double v_bound = (bound != nullptr ? bound->v : v_gap) + proposal.speed_offset;
+            a_align = kAlignPosition * (target_p - q.p) + kAlignSpeed * (v_bound - s.v);
+            (void)horizon;
           }
         }
         a_align = std::clamp(a_align, -params.align_brake, params.a_max);

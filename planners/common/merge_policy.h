@@ -11,10 +11,12 @@
 //  2. Alignment. Outside the window the ego heads for a point inside it (aim at the alignment
 //     time, reached with a constant acceleration); inside it matches the gap's speed (its
 //     leader's, else IDM's free road), plus the proposal's speed offset. IDM behind the own
-//     lane's leader and behind a virtual stopped obstacle at the deadline (minus the lateral
-//     reserve before a change has started: the distance the change needs at the heading limits,
-//     reserve = lateral / tan(dtheta_max) + v dtheta_max / (2 r)) bound it from above, so the
-//     ego stops before the lane's end only when no gap can be reached.
+//     lane's leader bounds it from above, and so does a virtual stopped obstacle at the deadline
+//     (minus the lateral reserve before a change has started: the distance the change needs at
+//     the heading limits, reserve = lateral / tan(dtheta_max) + v dtheta_max / (2 r)): once
+//     stopping there needs align_brake, the ego brakes with what stopping needs. So it keeps
+//     the target lane's speed as long as it can still stop, and stops before the lane's end
+//     only when no gap can be reached.
 //  3. Acceptance. Where a change is allowed and still fits, the gap the ego is in (with a fixed
 //     gap: only that one) is checked by the gap-acceptance rule at the current urgency
 //       u = 1 - (deadline - reserve - p) / (deadline - reserve - change_from);

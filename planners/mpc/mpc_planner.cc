@@ -13,6 +13,7 @@
 #include "models/collision.h"
 #include "models/idm.h"
 #include "models/vehicle_models.h"
+#include "planners/common/gaps.h"
 #include "planners/mpc/mpc_problem.h"
 #include "planners/registry.h"
 
@@ -235,7 +236,7 @@ Corridor BuildCorridorTables(const Road& road, int target_index, int source_inde
 
 // ---------------------------------------------------------------- gaps
 
-struct Gap {
+struct MpcGap {
   int leader = -1;    // index into the predicted vehicles, -1 for none
   int follower = -1;
   int index = 0;      // position counted from the rear of the sorted target-lane vehicles
@@ -588,18 +589,20 @@ PlanResult MpcPlanner::DoPlan(const Observation& observation, const PlanningBudg
   }
 
   // ---- Gaps in the target lane.
-  std::vector<int> lane_vehicles;  // indices, sorted by merge-frame p now
+  // The shared enumerator (planners/common/gaps.h) over the target-lane vehicles by their
+  // merge-frame p now.
+  std::vector<GapMember> members;
   for (std::size_t i = 0; i < vehicles.size(); ++i) {
-    if (vehicles[i].in_target && frame[i][0].valid) lane_vehicles.push_back(static_cast<int>(i));
+    if (vehicles[i].in_target && frame[i][0].valid) {
+      members.push_back(GapMember{static_cast<int>(i), frame[i][0].p});
+    }
   }
-  std::stable_sort(lane_vehicles.begin(), lane_vehicles.end(),
-                   [&](int x, int y) { return frame[x][0].p < frame[y][0].p; });
-  std::vector<Gap> gaps;
-  for (std::size_t g = 0; g <= lane_vehicles.size(); ++g) {
-    Gap gap;
-    gap.index = static_cast<int>(g);
-    gap.follower = g > 0 ? lane_vehicles[g - 1] : -1;
-    gap.leader = g < lane_vehicles.size() ? lane_vehicles[g] : -1;
+  std::vector<MpcGap> gaps;
+  for (const Gap& enumerated : EnumerateGaps(std::move(members))) {
+    MpcGap gap;
+    gap.index = enumerated.rank;
+    gap.follower = enumerated.follower;
+    gap.leader = enumerated.leader;
     if (in_target) {  // only the ego's own gap
       const bool follower_behind = gap.follower < 0 || frame[gap.follower][0].p < problem.p0;
       const bool leader_ahead = gap.leader < 0 || frame[gap.leader][0].p >= problem.p0;
@@ -632,7 +635,7 @@ PlanResult MpcPlanner::DoPlan(const Observation& observation, const PlanningBudg
     gaps.push_back(std::move(gap));
   }
   std::stable_sort(gaps.begin(), gaps.end(),
-                   [](const Gap& x, const Gap& y) { return x.rank < y.rank; });
+                   [](const MpcGap& x, const MpcGap& y) { return x.rank < y.rank; });
   {
     // Reachable gaps only (at most max_gaps); the best unreachable one if there is none.
     std::size_t keep = 0;
@@ -643,7 +646,7 @@ PlanResult MpcPlanner::DoPlan(const Observation& observation, const PlanningBudg
     gaps.resize(std::min(gaps.size(), std::max<std::size_t>(keep, 1)));
   }
   if (gaps.empty()) {  // in the target lane between vehicles that overlap it: no window
-    Gap none;
+    MpcGap none;
     none.lo.assign(num_steps, -kUnbounded);
     none.hi.assign(num_steps, kUnbounded);
     gaps.push_back(std::move(none));
@@ -658,7 +661,7 @@ PlanResult MpcPlanner::DoPlan(const Observation& observation, const PlanningBudg
       t += problem.knot_durations[j];
     }
   }
-  const auto key_of = [&](const Gap& gap) {
+  const auto key_of = [&](const MpcGap& gap) {
     return std::make_pair(gap.leader >= 0 ? vehicles[gap.leader].track_id : -1,
                           gap.follower >= 0 ? vehicles[gap.follower].track_id : -1);
   };
@@ -666,7 +669,7 @@ PlanResult MpcPlanner::DoPlan(const Observation& observation, const PlanningBudg
   // ---- Solve one problem per gap.
   const double cap_ms = std::min(params_.max_solve_ms, 0.8 * budget.time_ms);
   struct Candidate {
-    const Gap* gap = nullptr;
+    const MpcGap* gap = nullptr;
     std::vector<double> a, dtheta;
     mpc::SolveReport report;
     CheckResult check;
@@ -687,7 +690,7 @@ PlanResult MpcPlanner::DoPlan(const Observation& observation, const PlanningBudg
       capped = true;
       break;
     }
-    const Gap& gap = gaps[g];
+    const MpcGap& gap = gaps[g];
     problem.slot_lo = gap.lo;
     problem.slot_hi = gap.hi;
     std::string why;

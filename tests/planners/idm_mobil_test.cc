@@ -311,10 +311,10 @@ TEST(IdmMobilClosedLoopTest, FollowsItsLeaderInTheTargetLaneAtTheIdmEquilibriumG
 TEST(IdmMobilDecisionTest, AStartedChangeIsKeptInAGapTooSmallToStartIn) {
   const Road road = OnRamp();
   // Lane 1's p is x + 100 here. The follower in the target lane is 3 m/s slower than the ego,
-  // 9 m behind (bumper to bumper): above keep_min_gap_m = 1.5 m and braking little behind the
-  // ego, but below the critical lag gap T_lag v_F = 1.2 s * 17 m/s (less the shrink at the
-  // urgency there) plus its anticipation.
-  const double follower_p = 210.0 + 100.0 - 9.0 - 0.5 * (kEgoLength + 4.5);
+  // 6 m behind (bumper to bumper): above keep_min_gap_m = 1.5 m and not closing in, but with
+  // its anticipation (6 m + 3 m/s * 1 s) below the critical lag gap T_lag v_F (1 - s u) =
+  // 1.2 s * 17 m/s * (1 - 0.5 u) >= 10.2 m.
+  const double follower_p = 210.0 + 100.0 - 6.0 - 0.5 * (kEgoLength + 4.5);
   const std::vector<Agent> tight = {Agent{1, 1, follower_p, 17.0}, Agent{2, 1, 360.0, 22.0}};
   const EgoState in_change{210.0, 0.6, 20.0, 0};
   const EgoControl held{0.0, 0.03};
