@@ -127,7 +127,7 @@ struct GapBias {
   std::vector<Gap> gaps;              // reachable gaps (indices into vehicles) ...
   std::vector<double> times;          // ... and their earliest alignment [s]
   double ego_length = 4.5;
-  double margin_lon = 0.5;         // the model's margins and headway keep the ego off the boxes
+  double margin_lon = 0.5;  // the model's margins and headway keep the ego off the boxes
   double margin_lon_growth = 0.3;
   double time_headway = 0.8;
   double lateral_tolerance = 0.5;  // the goal's tolerances
@@ -196,8 +196,8 @@ class ReachableSetSampler : public ob::StateSampler {
   // within the ego's reach; false (the caller samples uniformly) if window and reach do not meet.
   bool SampleInGap(SpaceTimeState* s) {
     const GapBias& bias = *bias_;
-    const std::size_t i = std::uniform_int_distribution<std::size_t>(0, bias.gaps.size() - 1)(
-        *engine_);
+    const std::size_t i =
+        std::uniform_int_distribution<std::size_t>(0, bias.gaps.size() - 1)(*engine_);
     const Gap& gap = bias.gaps[i];
     const double t_lo = std::min(std::max(bias.times[i], bias.min_plan_duration), reach_.horizon);
     s->t = Uniform(t_lo, reach_.horizon);
@@ -207,8 +207,8 @@ class ReachableSetSampler : public ob::StateSampler {
       return bias.margin_lon + bias.margin_lon_growth * s->t +
              bias.time_headway * bias.vehicles[index].v;
     };
-    const GapWindow window = WindowAt(bias.vehicles, gap, s->t, bias.ego_length,
-                                      margin(gap.leader), margin(gap.follower));
+    const GapWindow window = WindowAt(bias.vehicles, gap, s->t, bias.ego_length, margin(gap.leader),
+                                      margin(gap.follower));
     const double p_lo = std::max(window.lo, reach_.start.p + reach_.PLow(s->t));
     const double p_hi = std::min(window.hi, reach_.start.p + reach_.PHigh(s->t));
     if (!(p_lo <= p_hi)) return false;
@@ -629,8 +629,10 @@ PlanResult OmplSstPlanner::DoPlan(const Observation& observation, const Planning
       Replay replay = ReplayPlan(problem, start, plan, period, /*stop_at_goal=*/false);
       while (replay.complete && !replay.goal) {
         const SpaceTimeState end = replay.states.back();
-        if (end.t + period > model.horizon + 1e-9 || std::abs(end.dtheta) > model.max_dtheta_change)
+        if (end.t + period > model.horizon + 1e-9 ||
+            std::abs(end.dtheta) > model.max_dtheta_change) {
           break;
+        }
         const PlanMotion tail{0.0, -end.dtheta, 1};
         const std::optional<SpaceTimeState> next = problem.Advance(
             end, EgoControl{0.0, NextDtheta(end.dtheta, tail.dtheta_change, limits)}, period);
@@ -671,10 +673,6 @@ PlanResult OmplSstPlanner::DoPlan(const Observation& observation, const Planning
       // Proposals often coincide (no gap open: the policy's own choice is to keep the lane).
       if (std::find(plans.begin(), plans.end(), plan) != plans.end()) continue;
       seeds.push_back(ReplayPlan(problem, start, plan, period, /*stop_at_goal=*/true));
-      if (getenv("DBG_SEEDS")) { const Replay& r = seeds.back(); fprintf(stderr, "seed gap=%d merge=%d periods=%d complete=%d goal=%d |", proposal.gap ? proposal.gap->rank : -1, proposal.merge, r.periods(), r.complete, r.goal);
-        for (const auto& st : r.states) fprintf(stderr, " (t%.0f p%.1f d%.2f v%.1f th%.3f)", st.t, st.p, st.d, st.v, st.dtheta);
-        fprintf(stderr, "\n   rollout:"); for (std::size_t k = 0; k < rollout.controls.size(); ++k) fprintf(stderr, " (l%d p%.1f d%.2f v%.1f | a%.2f th%.3f)", rollout.states[k].lane, rollout.states[k].p, rollout.states[k].d, rollout.states[k].v, rollout.controls[k].a, rollout.controls[k].dtheta);
-        fprintf(stderr, "\n"); }
       plans.push_back(std::move(plan));
     }
   }
@@ -797,9 +795,12 @@ PlanResult OmplSstPlanner::DoPlan(const Observation& observation, const Planning
   // The search gets what is left of budget_fraction after everything above (seeds included).
   const double spent =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - call_start).count();
-  const double seconds =
-      std::max(0.0, params_.budget_fraction * budget.time_ms * 1e-3 - spent);
+  const double seconds = std::max(0.0, params_.budget_fraction * budget.time_ms * 1e-3 - spent);
   const long max_iterations = params_.max_iterations;
+  // The state space's default projection draws magic::PROJECTION_EXTENTS_SAMPLES (100) states
+  // from the sampler at setup to size its cells; they are not SST iterations (counted, a cap of
+  // at most 100 ran no iteration at all).
+  samples = 0;
   const ob::PlannerTerminationCondition ptc =
       ob::plannerOrTerminationCondition(ob::timedPlannerTerminationCondition(seconds),
                                         ob::PlannerTerminationCondition([&samples, max_iterations] {
@@ -815,7 +816,8 @@ PlanResult OmplSstPlanner::DoPlan(const Observation& observation, const Planning
   double sst_cost = std::numeric_limits<double>::infinity();
   std::optional<Replay> sst_approximate;
   if (status == ob::PlannerStatus::EXACT_SOLUTION && pdef->hasExactSolution()) {
-    std::vector<PlanMotion> plan = PathPlan(*pdef->getSolutionPath()->as<oc::PathControl>(), period);
+    std::vector<PlanMotion> plan =
+        PathPlan(*pdef->getSolutionPath()->as<oc::PathControl>(), period);
     if (!plan.empty()) {
       sst_plan = std::move(plan);
       sst_cost = sst.best_cost();
@@ -848,9 +850,10 @@ PlanResult OmplSstPlanner::DoPlan(const Observation& observation, const Planning
   const bool plan_found = chosen != nullptr;
 
   // ---- None: the plan that keeps the ego on the road and clear of the traffic longest -- its
-  // valid periods (cut at the first invalid one) plus how long braking as hard as allowed after
-  // them stays clear (ClearTime over terminal_check_s), so that a plan ending just before a
-  // collision or the lane's end does not count as safe -- then the cheapest. A plan that ends
+  // valid periods (cut at the first invalid one) plus how long the fallback's gentle braking
+  // (fallback_decel_mps2) after them stays clear (ClearTime over terminal_check_s), so that a
+  // plan ending where only an emergency stop, or none, avoids a collision or the lane's end does
+  // not count as safe -- then the cheapest. A plan that ends
   // valid is a safe start even if it misses the goal: the next call replans from where it leads
   // (and re-checks it as the warm start).
   if (!plan_found) {
@@ -858,9 +861,9 @@ PlanResult OmplSstPlanner::DoPlan(const Observation& observation, const Planning
     double safest_time = 0.0;
     const auto consider_safe = [&](const Replay& replay, int from) {
       if (replay.periods() < 1) return;
-      const double time = replay.periods() * period +
-                          problem.ClearTime(replay.states.back(), limits.a_min,
-                                            model.terminal_check);
+      const double time =
+          replay.periods() * period +
+          problem.ClearTime(replay.states.back(), -params_.fallback_decel, model.terminal_check);
       if (safest != nullptr && (time < safest_time - 1e-9 ||
                                 (time < safest_time + 1e-9 && !(replay.cost < safest->cost)))) {
         return;

@@ -50,9 +50,11 @@
 //     "plan_source") is executed: its first control, dtheta converted to the ego's own lane frame.
 //  7. No goal-reaching plan ("fallback" = 1): the best safe plan known is executed instead of
 //     blind braking -- among SST's approximate solution (its node nearest to the goal), the warm
-//     start and the rule seeds (keeping the lane among them), the one valid for the most periods
-//     (then the cheapest), cut at its first invalid period. Only if none is valid for even one
-//     period: brake (fallback_decel_mps2, harder if the merge lane would otherwise end before a
+//     start and the rule seeds (keeping the lane among them), the one that keeps the ego valid
+//     longest -- its valid periods (cut at the first invalid one) plus how long braking at
+//     fallback_decel_mps2 after them stays clear (ClearTime), since a plan is only as safe as
+//     what can follow its end -- then the cheapest. Only if none is valid for even one period:
+//     brake (fallback_decel_mps2, harder if the merge lane would otherwise end before a
 //     stop; within the limits) and keep the lane. "failure_rate" counts such calls over the run.
 // Seeding: OMPL's global RNG is never used for a decision. The state and control samplers draw
 // from the planner's own std::mt19937_64 (seeded by Reset), and SST's internal RNG (goal bias,
@@ -75,6 +77,18 @@
 
 namespace merge {
 
+/// The merge policy the rule seeds roll out: the shared policy (what idm_mobil executes) except
+/// for IDM's time headway, 1.0 s instead of 1.5 s. The search's model asks only time_headway_s
+/// (0.8 s) of the leader and of the follower; an ego that falls back to 1.5 s behind its new
+/// leader in dense traffic lets the (non-reacting) follower into its headway box, and the seed
+/// fails the model's check (e.g. a lane at 25 m/s with 75 m between vehicles: no valid seed at
+/// 1.5 s, a merge in the first call at 1.0 s).
+inline MergePolicyParams DefaultSeedPolicy() {
+  MergePolicyParams policy;
+  policy.tau = 1.0;
+  return policy;
+}
+
 /// Typed parameters of the "ompl_sst" planner; YAML keys carry their units, angles in degrees.
 struct OmplSstParams {
   SpaceTimeMergeParams model;  ///< the search problem (keys listed in Serialize)
@@ -92,12 +106,13 @@ struct OmplSstParams {
   double gap_bias_probability = 0.3;
 
   // ---- Rule seeds (see the header comment).
-  bool rule_seeds = true;         ///< roll out the merge policy as candidate plans
-  int seed_gaps = 3;              ///< one seed per reachable gap, for this many earliest ones
-  MergePolicyParams seed_policy;  ///< the policy rolled out (merge_policy.h's keys)
+  bool rule_seeds = true;  ///< roll out the merge policy as candidate plans
+  int seed_gaps = 3;       ///< one seed per reachable gap, for this many earliest ones
+  MergePolicyParams seed_policy = DefaultSeedPolicy();  ///< merge_policy.h's keys
 
   // ---- Fallback.
-  double fallback_decel = 1.0;  ///< braking of the fallback [m/s^2], > 0 (harder if needed)
+  double fallback_decel = 1.0;  ///< braking of the fallback [m/s^2], > 0 (harder if needed);
+                                ///< also the braking a fallback plan must be able to end with
   double k_lateral = 0.5;       ///< lane keeping of the fallback: lateral speed per m [1/s]
 
   template <typename Archive>
@@ -184,10 +199,11 @@ class OmplSstPlanner : public Planner {
   /// SST, 1 warm start, 2 rule seed, 3 braking), "warm_start_used" (plan_source == 1, 0/1),
   /// "failure_rate" (calls without a goal-reaching plan / calls, since Reset), "solution_cost"
   /// (cost of the executed goal-reaching plan; absent on fallback), "fallback_safe_s" (how long
-  /// the executed fallback plan and braking after it stay clear; absent otherwise), "time_limited" (the wall clock
-  /// ended the search, 0/1), "plan_duration_s", "plan_segments" (motions of the executed plan;
-  /// absent when braking), "merge_lane_end_m" (distance to the merge lane's end; absent in the
-  /// target lane), "start_invalid" (0/1: the present state already violates the margins).
+  /// the executed fallback plan and braking after it stay clear; absent otherwise), "time_limited"
+  /// (the wall clock ended the search, 0/1), "plan_duration_s", "plan_segments" (motions of the
+  /// executed plan; absent when braking), "merge_lane_end_m" (distance to the merge lane's end;
+  /// absent in the target lane), "start_invalid" (0/1: the present state already violates the
+  /// margins).
   PlanResult DoPlan(const Observation& observation, const PlanningBudget& budget) override;
 
  private:
@@ -200,8 +216,8 @@ class OmplSstPlanner : public Planner {
   std::unique_ptr<Corridors> corridors_;
   std::vector<PlanMotion> previous_plan_;  // as planned at previous_time_
   double previous_time_ = 0.0;
-  long calls_ = 0;           // planning calls since Reset
-  long failed_calls_ = 0;    // ... of which without a goal-reaching plan
+  long calls_ = 0;         // planning calls since Reset
+  long failed_calls_ = 0;  // ... of which without a goal-reaching plan
 };
 
 /// Registry factory: reads `params` strictly into OmplSstParams.

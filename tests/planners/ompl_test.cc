@@ -1,7 +1,8 @@
 // The OMPL SST baseline (planners/ompl/): the space-time model on its own (corridor, prediction,
 // propagation against the simulator's StepEgo, validity, goal, cost), the planner in closed loop
 // on a hand-made on-ramp (the ego integrated with StepEgo at 25 Hz holding each control for the
-// period, other vehicles at constant speed, observed exactly), seeding, warm start and fallback.
+// period, other vehicles at constant speed, observed exactly), seeding, warm start, the rule
+// seeds and the gap-biased sampling (issue 16), the safest-plan fallback and the failure rate.
 
 #include <gtest/gtest.h>
 
@@ -14,7 +15,6 @@
 #include "models/collision.h"
 #include "models/vehicle_models.h"
 #include "planners/ompl/ompl_sst_planner.h"
-#include "planners/common/rollout.h"
 #include "planners/ompl/space_time_merge.h"
 #include "planners/registry.h"
 #include "scenarios/yaml_fields.h"
@@ -176,12 +176,32 @@ TEST(OmplSstParamsTest, DefaultsAreValidAndYamlIsReadStrictly) {
                yaml::YamlError);
   EXPECT_THROW(yaml::LoadYamlString<OmplSstParams>("budget_fraction: 1.5\n", "params.yaml"),
                yaml::YamlError);
+  // Issue 16's keys; the seed policy is read into its defaults (a 1.0 s IDM headway).
+  const OmplSstParams seeds = yaml::LoadYamlString<OmplSstParams>(
+      "gap_bias_probability: 0.5\nrule_seeds: false\nseed_gaps: 1\n"
+      "seed_policy: {v_des_mps: 25.0}\n",
+      "params.yaml");
+  EXPECT_EQ(seeds.gap_bias_probability, 0.5);
+  EXPECT_FALSE(seeds.rule_seeds);
+  EXPECT_EQ(seeds.seed_gaps, 1);
+  EXPECT_EQ(seeds.seed_policy.v_des, 25.0);
+  EXPECT_EQ(seeds.seed_policy.tau, 1.0);
+  EXPECT_THROW(yaml::LoadYamlString<OmplSstParams>("gap_bias_probability: 1.5\n", "params.yaml"),
+               yaml::YamlError);
+  EXPECT_THROW(yaml::LoadYamlString<OmplSstParams>("seed_gaps: -1\n", "params.yaml"),
+               yaml::YamlError);
+  EXPECT_THROW(yaml::LoadYamlString<OmplSstParams>("seed_policy: {tau: 1.0}\n", "params.yaml"),
+               yaml::YamlError);
   OmplSstParams bad;
   bad.model.min_plan_duration = bad.model.horizon;
   std::string error;
   EXPECT_FALSE(bad.IsValid(&error));
   EXPECT_NE(error.find("min_plan_duration_s"), std::string::npos);
   EXPECT_THROW(OmplSstPlanner{bad}, std::invalid_argument);
+  OmplSstParams bad_policy;
+  bad_policy.seed_policy.k_speed = 0.0;
+  EXPECT_FALSE(bad_policy.IsValid(&error));
+  EXPECT_NE(error.find("seed_policy"), std::string::npos);
 }
 
 TEST(OmplSstParamsTest, RegistryCreatesTheTypeFromYaml) {
@@ -382,7 +402,9 @@ TEST(OmplSstClosedLoopTest, MergesPastAVehicleAlongsideWithoutTouchingIt) {
   EXPECT_GT(std::abs(loop.ego_x() - loop.AgentX(0)), 0.5 * (4.5 + kEgoLength));
 }
 
-TEST(OmplSstClosedLoopTest, FallsBackToBrakingInLaneWhenTheTargetLaneIsBlocked) {
+// Issue 16: with no goal-reaching plan the planner executes the safest plan it knows (here the
+// rule seed keeping the lane, then its own continuations), not blind braking.
+TEST(OmplSstClosedLoopTest, FallsBackToTheSafestPlanInLaneWhenTheTargetLaneIsBlocked) {
   const Road road = OnRamp();
   ClosedLoop loop(road, EgoState{150.0, 0.0, 15.0, 0});
   int id = 0;  // a standing queue over the whole target lane
@@ -391,15 +413,48 @@ TEST(OmplSstClosedLoopTest, FallsBackToBrakingInLaneWhenTheTargetLaneIsBlocked) 
   }
   const CallRecord& first = loop.Step();
   EXPECT_EQ(Stat(first.result, "fallback"), 1.0);
+  EXPECT_EQ(Stat(first.result, "plan_found"), 0.0);
   EXPECT_EQ(Stat(first.result, "solution_found"), 0.0);
   EXPECT_TRUE(std::isnan(Stat(first.result, "solution_cost")));
-  EXPECT_LE(first.result.control.a, -OmplSstParams{}.fallback_decel);
+  EXPECT_EQ(Stat(first.result, "plan_source"), 2.0);  // no warm start yet: a rule seed
+  // Valid over the whole horizon, and gentle braking after it stays clear for the terminal check.
+  const SpaceTimeMergeParams model;
+  EXPECT_GE(Stat(first.result, "fallback_safe_s"), model.horizon + model.terminal_check - 1e-9);
   EXPECT_EQ(first.result.control.dtheta, 0.0);  // centred: keeps the lane
-  loop.RunFor(20.0);
+  EXPECT_FALSE(first.result.predicted_trajectory.empty());
+  loop.RunFor(30.0);
+  for (const CallRecord& call : loop.calls()) {
+    EXPECT_EQ(Stat(call.result, "fallback"), 1.0) << "t = " << call.t;
+    EXPECT_NE(Stat(call.result, "plan_source"), 3.0) << "t = " << call.t;  // never blind braking
+    if (call.t >= 10.0) {
+      EXPECT_LT(call.ego.v, 5.0) << "t = " << call.t;  // slow near the lane's end
+    }
+  }
+  EXPECT_EQ(Stat(loop.calls().back().result, "failure_rate"), 1.0);
   EXPECT_EQ(loop.ego().lane, 0);
-  EXPECT_LT(loop.ego().v, 0.05);
   EXPECT_EQ(loop.collisions(), 0);
-  EXPECT_EQ(loop.off_road_steps(), 0);
+  EXPECT_EQ(loop.off_road_steps(), 0);  // includes passing the merge lane's end
+}
+
+// Braking stays the last resort: a vehicle closing in from behind in the merge lane makes every
+// plan (SST's, the seeds') invalid within the first period.
+TEST(OmplSstClosedLoopTest, BrakesInLaneOnlyWhenNoPlanIsValidForAPeriod) {
+  const Road road = OnRamp();
+  OmplSstPlanner planner(TestParams());
+  planner.Reset(5, Context(road));
+  const std::vector<Agent> agents = {Agent{1, 0, 140.0, 30.0}};  // 5.5 m behind, 15 m/s faster
+  const PlanResult result = planner.Plan(
+      ObserveAt(road, 0.0, EgoState{150.0, 0.0, 15.0, 0}, EgoControl{}, agents, kPeriod),
+      Generous());
+  EXPECT_EQ(Stat(result, "fallback"), 1.0);
+  EXPECT_EQ(Stat(result, "plan_found"), 0.0);
+  EXPECT_EQ(Stat(result, "plan_source"), 3.0);
+  EXPECT_GE(Stat(result, "rule_seeds"), 1.0);
+  EXPECT_TRUE(std::isnan(Stat(result, "fallback_safe_s")));
+  EXPECT_TRUE(std::isnan(Stat(result, "plan_duration_s")));
+  EXPECT_LE(result.control.a, -OmplSstParams{}.fallback_decel);
+  EXPECT_EQ(result.control.dtheta, 0.0);
+  EXPECT_TRUE(result.predicted_trajectory.empty());
 }
 
 // ---------------------------------------------------------------- seeding and warm start
@@ -445,6 +500,7 @@ TEST(OmplSstWarmStartTest, ThePreviousPlanCarriesOnWhenTheSearchHasNoTime) {
   for (const bool warm : {true, false}) {
     OmplSstParams params = TestParams();
     params.warm_start = warm;
+    params.rule_seeds = false;  // the warm start alone (the seeds would plan here too)
     OmplSstPlanner planner(params);
     planner.Reset(3, Context(road));
     EgoState ego{60.0, 0.0, 20.0, 0};
@@ -472,54 +528,131 @@ TEST(OmplSstWarmStartTest, ThePreviousPlanCarriesOnWhenTheSearchHasNoTime) {
   }
 }
 
+// ---------------------------------------------------------------- rule seeds and gap bias
+
+// A dense target lane (22 m/s, a vehicle every 80 m) with the ego alongside a gap: a tiny SST
+// (50 iterations) finds no way in, the rolled-out merge policy does -- in the first call and in
+// every call after it, merging without touching anyone.
+std::vector<Agent> DenseLane() {
+  std::vector<Agent> agents;
+  int id = 0;
+  for (double p = 45.0; p < 900.0; p += 80.0) agents.push_back(Agent{id++, 1, p, 22.0});
+  return agents;
+}
+
+OmplSstParams TinySearch(bool rule_seeds) {
+  OmplSstParams params = TestParams();
+  params.max_iterations = 50;
+  params.rule_seeds = rule_seeds;
+  return params;
+}
+
+TEST(OmplSstRuleSeedTest, TheRuleSeedFindsAPlanIntoADenseLaneWhereATinySearchDoesNot) {
+  const Road road = OnRamp();
+  const EgoState ego{60.0, 0.0, 22.0, 0};  // target p = 160: 35 m behind one, 45 m ahead of one
+  const Observation obs = ObserveAt(road, 0.0, ego, EgoControl{}, DenseLane(), kPeriod);
+  OmplSstPlanner alone(TinySearch(false));
+  alone.Reset(7, Context(road));
+  const PlanResult sst = alone.Plan(obs, Generous());
+  ASSERT_EQ(Stat(sst, "time_limited"), 0.0);
+  EXPECT_EQ(Stat(sst, "nodes_sampled"), 50.0);
+  EXPECT_EQ(Stat(sst, "solution_found"), 0.0);
+  EXPECT_EQ(Stat(sst, "plan_found"), 0.0);
+
+  OmplSstPlanner seeded(TinySearch(true));
+  seeded.Reset(7, Context(road));
+  const PlanResult result = seeded.Plan(obs, Generous());
+  EXPECT_EQ(Stat(result, "solution_found"), 0.0);
+  EXPECT_EQ(Stat(result, "plan_found"), 1.0);
+  EXPECT_EQ(Stat(result, "fallback"), 0.0);
+  EXPECT_EQ(Stat(result, "plan_source"), 2.0);
+  EXPECT_GE(Stat(result, "rule_seeds_valid"), 1.0);
+  EXPECT_GE(Stat(result, "reachable_gaps"), 1.0);
+  EXPECT_TRUE(std::isfinite(Stat(result, "solution_cost")));
+  EXPECT_GE(Stat(result, "plan_duration_s"), SpaceTimeMergeParams{}.min_plan_duration);
+  EXPECT_GT(result.control.dtheta, 0.0);  // the change starts now, towards the target lane
+  EXPECT_EQ(Stat(result, "failure_rate"), 0.0);
+  // The executed plan's prediction ends in the target lane (y > 0), centred.
+  ASSERT_FALSE(result.predicted_trajectory.empty());
+  EXPECT_NEAR(result.predicted_trajectory.back().y, 0.5 * kLaneWidth, 0.5);
+
+  ClosedLoop loop(road, ego, TinySearch(true));
+  loop.agents = DenseLane();
+  loop.RunFor(12.0);
+  EXPECT_EQ(loop.ego().lane, 1);
+  EXPECT_EQ(loop.collisions(), 0);
+  EXPECT_EQ(loop.off_road_steps(), 0);
+  for (const CallRecord& call : loop.calls()) {
+    EXPECT_EQ(Stat(call.result, "plan_found"), 1.0) << "t = " << call.t;
+  }
+  EXPECT_EQ(Stat(loop.calls().back().result, "failure_rate"), 0.0);
+}
+
+// The goal bias grows the tree towards the open gaps: with a small iteration cap (and no seeds)
+// more calls find a goal-reaching plan than with uniform sampling. Deterministic (seeded).
+TEST(OmplSstGapBiasTest, BiasedSamplingFindsMorePlansIntoDenseTrafficThanUniformSampling) {
+  const Road road = OnRamp();
+  const auto plans_found = [&](double bias) {
+    int found = 0;
+    for (const double spacing : {70.0, 80.0, 90.0}) {
+      for (const double offset : {0.0, 20.0, 40.0, 60.0}) {
+        std::vector<Agent> agents;
+        int id = 0;
+        for (double p = 5.0 + offset; p < 900.0; p += spacing) {
+          agents.push_back(Agent{id++, 1, p, 22.0});
+        }
+        for (const std::uint64_t seed : {1u, 2u}) {
+          OmplSstParams params = TestParams();
+          params.max_iterations = 500;
+          params.rule_seeds = false;
+          params.gap_bias_probability = bias;
+          OmplSstPlanner planner(params);
+          planner.Reset(seed, Context(road));
+          const PlanResult result = planner.Plan(
+              ObserveAt(road, 0.0, EgoState{60.0, 0.0, 22.0, 0}, EgoControl{}, agents, kPeriod),
+              Generous());
+          EXPECT_EQ(Stat(result, "time_limited"), 0.0);
+          found += Stat(result, "plan_found") == 1.0 ? 1 : 0;
+        }
+      }
+    }
+    return found;
+  };
+  const int uniform = plans_found(0.0);
+  const int biased = plans_found(0.3);
+  EXPECT_GT(biased, uniform) << "biased " << biased << ", uniform " << uniform << " of 24";
+}
+
+// ---------------------------------------------------------------- failure rate
+
+TEST(OmplSstFailureRateTest, CountsCallsWithoutAGoalReachingPlanSinceReset) {
+  const Road road = OnRamp();
+  std::vector<Agent> queue;  // a standing queue over the whole target lane: no plan
+  int id = 0;
+  for (double p = 2.0; p < road.lane(1).length() - 2.0; p += 4.5 + 1.5) {
+    queue.push_back(Agent{id++, 1, p, 0.0});
+  }
+  OmplSstPlanner planner(TestParams());
+  planner.Reset(3, Context(road));
+  const auto call = [&](double t, const std::vector<Agent>& agents) {
+    return planner.Plan(
+        ObserveAt(road, t, EgoState{60.0, 0.0, 20.0, 0}, EgoControl{}, agents, kPeriod),
+        Generous());
+  };
+  const PlanResult free_road = call(0.0, {});
+  EXPECT_EQ(Stat(free_road, "plan_found"), 1.0);
+  EXPECT_EQ(Stat(free_road, "failure_rate"), 0.0);
+  const PlanResult blocked = call(1.0, queue);
+  EXPECT_EQ(Stat(blocked, "plan_found"), 0.0);
+  EXPECT_EQ(Stat(blocked, "fallback"), 1.0);
+  EXPECT_DOUBLE_EQ(Stat(blocked, "failure_rate"), 1.0 / 2.0);
+  EXPECT_DOUBLE_EQ(Stat(call(2.0, queue), "failure_rate"), 2.0 / 3.0);
+  EXPECT_DOUBLE_EQ(Stat(call(3.0, {}), "failure_rate"), 2.0 / 4.0);
+  // A new run starts counting afresh.
+  planner.Reset(3, Context(road));
+  EXPECT_EQ(Stat(call(0.0, queue), "failure_rate"), 1.0);
+  EXPECT_EQ(Stat(call(1.0, {}), "failure_rate"), 0.5);
+}
+
 }  // namespace
 }  // namespace merge
-namespace merge { namespace {
-void Dense(double spacing, double v, double ego_x, double ego_v, bool seeds, int iters, double offset, int n = 20) {
-  const Road road = OnRamp();
-  OmplSstParams params = TestParams();
-  params.max_iterations = iters;
-  params.rule_seeds = seeds;
-  if (getenv("TAU")) params.seed_policy.tau = atof(getenv("TAU"));
-  ClosedLoop loop(road, EgoState{ego_x, 0.0, ego_v, 0}, params);
-  int id = 0;
-  for (double p = offset; p < 900.0; p += spacing) loop.agents.push_back(Agent{id++, 1, p, v});
-  for (int i = 0; i < n; ++i) {
-    const CallRecord& c = loop.Step();
-    double min_p = 1e9; for (const Agent& ag : loop.agents) min_p = std::min(min_p, ag.p);
-    if (min_p - spacing >= 0.0) loop.agents.push_back(Agent{id++, 1, min_p - spacing, v});
-    double rear = 1e9, front = 1e9;
-    const double ex = loop.ego_x();
-    for (std::size_t k = 0; k < loop.agents.size(); ++k) { double dx = loop.AgentX(k) - ex; if (dx < 0) rear = std::min(rear, -dx); else front = std::min(front, dx); }
-    printf("t=%.0f lane=%d p=%.2f d=%.2f v=%.2f a=%.3f dth=%.4f src=%g found=%g sst=%g safe=%g seeds=%g valid=%g gaps=%g fr=%.2f rear=%.1f front=%.1f\n", c.t, c.ego.lane, c.ego.p, c.ego.d, c.ego.v, c.result.control.a, c.result.control.dtheta,
-      Stat(c.result,"plan_source"), Stat(c.result,"plan_found"), Stat(c.result,"solution_found"), Stat(c.result,"fallback_safe_s"), Stat(c.result,"rule_seeds"), Stat(c.result,"rule_seeds_valid"), Stat(c.result,"reachable_gaps"), Stat(c.result,"failure_rate"), rear, front);
-  }
-  printf("collisions=%d offroad=%d lane=%d\n", loop.collisions(), loop.off_road_steps(), loop.ego().lane);
-}
-TEST(ZzDebug, Dense) {
-  for (bool seeds : {false, true}) { printf("seeds=%d\n", seeds); Dense(75.0, 25.0, 60.0, 25.0, seeds, 50, 122.5, 16); }
-}
-}}
-
-namespace merge { namespace {
-void Roll(double spacing, double v, double ego_x, double ego_v, double offset) {
-  const Road road = OnRamp();
-  std::vector<Agent> agents; int id = 0;
-  for (double p = offset; p < 900.0; p += spacing) agents.push_back(Agent{id++, 1, p, v});
-  const Observation obs = ObserveAt(road, 0.0, EgoState{ego_x, 0.0, ego_v, 0}, EgoControl{}, agents, kPeriod);
-  MergePolicyParams policy; policy.dtheta_rate_max = std::min(policy.dtheta_rate_max, 0.035);
-  const MergeScene scene(obs, 1, policy.Scene());
-  const PolicyEgo pe{obs.ego.state, 0.0, 0.0, kEgoLength, kEgoWidth};
-  const auto gaps = ReachableGaps(scene, policy, pe, obs.limits);
-  printf("spacing %g v %g: %zu gaps\n", spacing, v, gaps.size());
-  std::vector<MergeProposal> props = {MergeProposal{}};
-  for (auto& g : gaps) { MergeProposal m; m.gap = g.gap; props.push_back(m); printf("  gap rank %d time %g\n", g.gap->rank, g.time); }
-  for (auto& pr : props) {
-    for (double h : {10.0, 20.0}) {
-    RolloutResult r = RolloutMerge(scene, policy, pr, MergePolicyState{}, pe, obs.limits, RolloutParams{h, 1.0, 1.0});
-    printf("  prop gap=%d h=%g merged=%d at %g feasible=%d coll=%d past=%d off=%d v_end=%.1f\n", pr.gap ? pr.gap->rank : -1, h, r.merged, r.merge_time, r.Feasible(), r.collision, r.past_end, r.off_road, r.end_speed);
-    }
-  }
-}
-TEST(ZzDebug, Roll) { Roll(70, 25, 60, 25, 55); Roll(60, 22, 60, 22, 30); Roll(80, 22, 60, 22, 125);}
-}}
