@@ -26,13 +26,15 @@
 //
 // Calibration (scripts/calibrate_gap_acceptance.py on the suite's dev split, 176 human merges,
 // time gaps at the lane-change start: front gap / ego speed, rear gap / follower speed): the
-// humans' 5th percentiles are 1.10-1.31 s in front and 1.21-1.69 s behind for urgency below 0.9
-// (1.84 s and 1.65 s above), their 5th-percentile bumper gaps 7.9-13.4 m in front and 7.2-10.2 m
-// behind. T_lead = 1.0 s and T_lag = 1.2 s sit just below those percentiles, so the rule accepts
-// what nearly every human accepted and little that none did; g_min = 3 m is the standstill gap a
-// congested queue leaves. The data do not show gaps shrinking with urgency (the generator's
-// humans shrink theirs, but the urgent ones met wide gaps), so s = 0.5 and s_min = 0.5 follow the
-// forced-merge models rather than these data: at the lane's end a 0.5 s gap is accepted.
+// smallest gaps any human accepted are 0.85 s in front and 1.17 s behind; the 5th percentiles
+// are 1.10-1.31 s in front and 1.21-1.69 s behind for urgency below 0.9 (1.84 s and 1.65 s
+// above), the 5th-percentile bumper gaps 7.9-13.4 m in front and 7.2-10.2 m behind. T_lead =
+// 0.8 s and T_lag = 1.1 s sit just below the smallest accepted gaps: with no urgency the rule
+// accepts what the most assertive human accepted, nothing smaller. g_min = 3 m is the standstill
+// gap a congested queue leaves. The data do not show gaps shrinking with urgency (the urgent
+// mergers met wide gaps), so s = 0.7 and s_min = 0.5 follow the forced-merge models (and the
+// suite's human model, scenarios/synthetic/suite_traffic.h) rather than these data: at the
+// lane's end a gap of 0.24 s in front and 0.33 s behind is accepted.
 
 #include <limits>
 #include <string>
@@ -43,10 +45,10 @@
 namespace merge {
 
 struct GapAcceptanceParams {
-  double lead_time = 1.0;   ///< T_lead [s], key lead_time_s
-  double lag_time = 1.2;    ///< T_lag [s], key lag_time_s
+  double lead_time = 0.8;   ///< T_lead [s], key lead_time_s
+  double lag_time = 1.1;    ///< T_lag [s], key lag_time_s
   double min_gap = 3.0;     ///< g_min [m], key min_gap_m
-  double shrink = 0.5;      ///< s: the critical time gaps' reduction at u = 1 [-], key shrink
+  double shrink = 0.7;      ///< s: the critical time gaps' reduction at u = 1 [-], key shrink
   double min_gap_shrink = 0.5;  ///< s_min: g_min's reduction at u = 1 [-], key min_gap_shrink
   double anticipation = 1.0;    ///< t_a [s], key anticipation_s
   double lead_brake = 3.0;      ///< [m/s^2], key lead_brake_mps2

@@ -21,6 +21,8 @@ constexpr double kCreepUrgency = 0.9;
 // (k_v = 2 sqrt(k_p)); k_p = 0.25 / s^2 closes a 20 m offset in about 5 s.
 constexpr double kAlignPosition = 0.25;  // [1/s^2]
 constexpr double kAlignSpeed = 1.0;      // [1/s]
+// The shortest headway the relaxation starts from [s].
+constexpr double kMinRelaxTau = 0.3;
 // Aim this far inside an open-ended window [m].
 constexpr double kOpenWindowMargin = 5.0;
 
@@ -34,7 +36,8 @@ double IdmBehind(double p, double v, double length, const LaneVehicle* leader, d
 }
 
 struct Frame {
-  double reserve = 0.0;   // lateral reserve distance before a change [m]
+  double reserve = 0.0;   // lateral reserve distance before a change at the ego's speed [m]
+  double stop_reserve = 0.0;  // ... from a stop [m]
   double p_limit = kInf;  // last source p from which a change still fits
   double urgency = 0.0;
 };
@@ -46,7 +49,8 @@ Frame MergeFrame(const MergeScene& scene, const PolicyEgo& ego, double theta_max
   const Lane& lane = scene.road().lane(s.lane);
   const double toward = scene.side() == Side::kLeft ? s.d : -s.d;
   const double lateral = std::max(0.0, 0.5 * lane.WidthFast(s.p) - toward);
-  frame.reserve = lateral / std::tan(theta_max) + s.v * theta_max / (2.0 * dtheta_rate_max);
+  frame.stop_reserve = lateral / std::tan(theta_max);
+  frame.reserve = frame.stop_reserve + s.v * theta_max / (2.0 * dtheta_rate_max);
   if (std::isfinite(scene.deadline())) {
     frame.p_limit = scene.deadline() - frame.reserve;
     const double from = std::min(scene.change_from(), frame.p_limit - 1.0);
@@ -118,10 +122,12 @@ bool MergePolicyParams::IsValid(std::string* error) const {
   if (!positive(gap_horizon)) return fail("gap_horizon_s must be > 0");
   if (!non_negative(gap_hysteresis)) return fail("gap_hysteresis_s must be >= 0");
   if (!positive(align_brake)) return fail("align_brake_mps2 must be > 0");
+  if (!positive(end_brake)) return fail("end_brake_mps2 must be > 0");
   if (!positive(k_speed)) return fail("k_speed_per_s must be > 0");
   if (!positive(v_max)) return fail("v_max_mps must be > 0");
   if (!non_negative(keep_min_gap)) return fail("keep_min_gap_m must be >= 0");
   if (!positive(keep_brake)) return fail("keep_brake_mps2 must be > 0");
+  if (!non_negative(relax_time)) return fail("relax_time_s must be >= 0");
   if (!positive(k_lateral)) return fail("k_lateral_per_s must be > 0");
   if (!(dtheta_max >= 0.1 * yaml::kRadiansPerDegree &&
         dtheta_max <= 45.0 * yaml::kRadiansPerDegree)) {
@@ -190,15 +196,43 @@ EgoControl DecideMerge(const MergeScene& scene, const MergePolicyParams& params,
     if (stats != nullptr) (*stats)[key] = value;
   };
 
-  // A change in progress ends with the lane switch (or if the ego is somewhere else).
-  if (state->Changing() && (s.lane == state->to_lane || s.lane != state->from_lane)) {
-    state->from_lane = state->to_lane = -1;
-  }
-
+  // The headway that does not brake for a gap of `gap` metres at the ego's speed.
+  const auto accepted_tau = [&](double gap) {
+    return std::clamp(gap / std::max(s.v, 1.0), kMinRelaxTau, params.tau);
+  };
   // ---- Own lane.
   const std::vector<LaneVehicle>& own_vehicles = scene.VehiclesOf(s.lane);
   const LaneNeighbours own = NeighboursAt(own_vehicles, s.p, t);
-  double a = IdmBehind(s.p, s.v, ego.length, own.leader, t, idm);
+  const double own_gap = own.leader != nullptr ? BumperGap(s.p, ego.length, own.leader->PAt(t),
+                                                           own.leader->length)
+                                               : kInf;
+
+  // A change in progress ends with the lane switch (or if the ego is somewhere else); after the
+  // switch the headway relaxes from the accepted gap's.
+  if (state->Changing() && (s.lane == state->to_lane || s.lane != state->from_lane)) {
+    if (s.lane == state->to_lane && params.relax_time > 0.0) {
+      state->relax_tau = accepted_tau(own_gap);
+      state->relax_left = params.relax_time;
+    }
+    state->from_lane = state->to_lane = -1;
+  }
+  IdmParams own_idm = idm;
+  if (state->relax_left > 0.0) {
+    const double progress = 1.0 - state->relax_left / params.relax_time;
+    own_idm.tau = state->relax_tau + (params.tau - state->relax_tau) * progress;
+    state->relax_left = std::max(0.0, state->relax_left - period);
+    stat("relax_tau_s", own_idm.tau);
+  }
+  // The acceptance rule counted on the ego pulling away from a faster follower at
+  // escape_accel: while a change is under way or relaxing, that is done (where the leader is
+  // not slower: then IDM behind it decides).
+  const auto escaping = [&](double a_lane, const LaneNeighbours& around) {
+    if (around.follower == nullptr || around.follower->v <= s.v) return a_lane;
+    if (around.leader != nullptr && around.leader->v < s.v) return a_lane;
+    return std::max(a_lane, params.acceptance.escape_accel);
+  };
+  double a = IdmBehind(s.p, s.v, ego.length, own.leader, t, own_idm);
+  if (state->relax_left > 0.0) a = escaping(a, own);
   if (own.leader != nullptr) {
     stat("leader_gap_m", BumperGap(s.p, ego.length, own.leader->PAt(t), own.leader->length));
     stat("leader_speed_mps", own.leader->v);
@@ -216,16 +250,17 @@ EgoControl DecideMerge(const MergeScene& scene, const MergePolicyParams& params,
     // ---- The lane's end: a virtual stopped obstacle (the reserve before a change has started).
     const auto end_acceleration = [&](bool changing) {
       if (!scene.source_ends() || !std::isfinite(scene.deadline())) return kInf;
-      const double obstacle = scene.deadline() - (changing ? 0.0 : frame.reserve);
+      const double obstacle = scene.deadline() - (changing ? 0.0 : frame.stop_reserve);
       stat("end_gap_m", obstacle - (s.p + 0.5 * ego.length));
       // Not IDM's comfortable approach (it starts braking ~100 m early and keeps the ego from
       // matching the target lane's speed): brake only once stopping at the obstacle needs
       // align_brake, then with what stopping there needs (a constant deceleration if nothing
-      // changes). The gap is taken one hold ahead, so a long control period still stops in time.
-      const double gap = obstacle - (s.p + 0.5 * ego.length) - s.v * period - params.d_min;
+      // changes). The gap is taken half a hold ahead (the braking starts within the hold), so a
+      // long control period still stops in time.
+      const double gap = obstacle - (s.p + 0.5 * ego.length) - 0.5 * s.v * period - params.d_min;
       if (gap <= 0.0) return s.v > 0.0 ? limits.a_min : 0.0;
       const double needed = s.v * s.v / (2.0 * gap);
-      if (needed < params.align_brake) return kInf;
+      if (needed < params.end_brake) return kInf;
       return -needed;
     };
 
@@ -373,9 +408,18 @@ EgoControl DecideMerge(const MergeScene& scene, const MergePolicyParams& params,
     }
 
     const bool changing = state->Changing();
-    if (params.end_of_lane_obstacle) a = std::min(a, end_acceleration(changing));
+    // A change is started only where it still fits before the deadline (room), so while it is
+    // under way the lane's end does not brake the ego (braking then would let the follower in,
+    // and slow the crossing); an abort brings the bound back.
+    if (params.end_of_lane_obstacle && !changing) a = std::min(a, end_acceleration(false));
     if (changing) {
-      a = std::min(a, IdmBehind(q.p, s.v, ego.length, next.leader, t, idm));
+      IdmParams change_idm = idm;
+      if (next.leader != nullptr) {
+        change_idm.tau = accepted_tau(
+            BumperGap(q.p, ego.length, next.leader->PAt(t), next.leader->length));
+      }
+      a = std::min(a, escaping(IdmBehind(q.p, s.v, ego.length, next.leader, t, change_idm),
+                               next));
       lateral_error = q.d;
     }
   }

@@ -13,13 +13,15 @@
 //     leader's, else IDM's free road), plus the proposal's speed offset. IDM behind the own
 //     lane's leader bounds it from above, and so does a virtual stopped obstacle at the deadline
 //     (minus the lateral reserve before a change has started: the distance the change needs at
-//     the heading limits, reserve = lateral / tan(dtheta_max) + v dtheta_max / (2 r)): once
-//     stopping there needs align_brake, the ego brakes with what stopping needs. So it keeps
+//     the heading limits from a stop, lateral / tan(dtheta_max)): once stopping there needs
+//     end_brake, the ego brakes with what stopping needs. So it keeps
 //     the target lane's speed as long as it can still stop, and stops before the lane's end
 //     only when no gap can be reached.
 //  3. Acceptance. Where a change is allowed and still fits, the gap the ego is in (with a fixed
 //     gap: only that one) is checked by the gap-acceptance rule at the current urgency
-//       u = 1 - (deadline - reserve - p) / (deadline - reserve - change_from);
+//       u = 1 - (deadline - reserve - p) / (deadline - reserve - change_from),
+//     reserve = lateral / tan(dtheta_max) + v dtheta_max / (2 r) at the ego's speed v (r the
+//     heading-rate limit);
 //     accepted, the change starts and is kept until the lane switch unless a bumper gap falls
 //     below keep_min_gap_m or -- while the ego's rectangle does not yet reach into the next lane
 //     -- the braking the follower / the ego would need exceeds keep_brake_mps2 (abort: back to
@@ -27,7 +29,9 @@
 //  4. Lateral: LateralHeadingCommand towards the next lane's centre while changing, else the own
 //     lane's centre. Longitudinal: the minimum of the terms above, rate-limited by max_jerk_mps3
 //     except when braking harder than IDM's comfortable deceleration is demanded.
-// In the next (or target) lane the ego follows its leader with IDM. The policy is deterministic.
+// In the next (or target) lane the ego follows its leader with IDM, its headway relaxing from the
+// accepted gap's to tau_s over relax_time_s after the change (and during the change IDM behind
+// the new leader uses the accepted gap's headway). The policy is deterministic.
 
 #include <limits>
 #include <map>
@@ -73,14 +77,20 @@ struct MergePolicyParams {
 
   // ---- Gap choice and alignment.
   double gap_horizon = 15.0;     ///< gaps reachable within this [s], key gap_horizon_s
-  double gap_hysteresis = 1.0;   ///< keep the previous gap while this much later [s]
+  double gap_hysteresis = 2.0;   ///< keep the previous gap while this much later [s]
   double align_brake = 2.5;      ///< strongest braking to align [m/s^2], key align_brake_mps2
+  double end_brake = 3.0;        ///< braking from which the lane's end is braked for [m/s^2]
   double k_speed = 0.8;          ///< speed matching inside a window [1/s], key k_speed_per_s
   double v_max = 36.0;           ///< the fastest the ego aligns at [m/s], key v_max_mps
 
   // ---- A started change.
   double keep_min_gap = 1.5;     ///< abort below this bumper gap [m], key keep_min_gap_m
   double keep_brake = 4.0;       ///< abort when the follower / ego would brake harder [m/s^2]
+  /// After a change the IDM headway starts at the accepted gap's (at least 0.3 s) and relaxes
+  /// back to tau_s over this time (lane-change relaxation, W. J. Schakel, V. L. Knoop, B. van
+  /// Arem, "Integrated lane change model with relaxation and synchronization", TRR 2316 (2012)
+  /// 47-57): braking to restore the full headway at once would invite the follower's rear-end.
+  double relax_time = 8.0;       ///< [s], key relax_time_s
 
   // ---- Lateral controller and comfort.
   double k_lateral = 1.0;  ///< [1/s], key k_lateral_per_s
@@ -110,10 +120,12 @@ struct MergePolicyParams {
     a->Visit("gap_horizon_s", &gap_horizon, yaml::Positive());
     a->Visit("gap_hysteresis_s", &gap_hysteresis, yaml::NonNegative());
     a->Visit("align_brake_mps2", &align_brake, yaml::Positive());
+    a->Visit("end_brake_mps2", &end_brake, yaml::Positive());
     a->Visit("k_speed_per_s", &k_speed, yaml::Positive());
     a->Visit("v_max_mps", &v_max, yaml::Positive());
     a->Visit("keep_min_gap_m", &keep_min_gap, yaml::NonNegative());
     a->Visit("keep_brake_mps2", &keep_brake, yaml::Positive());
+    a->Visit("relax_time_s", &relax_time, yaml::NonNegative());
     a->Visit("k_lateral_per_s", &k_lateral, yaml::Positive());
     a->VisitDegrees("dtheta_max_deg", &dtheta_max, yaml::InRange{0.1, 45.0});
     a->VisitDegrees("dtheta_rate_max_deg_per_s", &dtheta_rate_max, yaml::Positive());
@@ -138,6 +150,9 @@ struct MergePolicyState {
   int from_lane = -1, to_lane = -1;  ///< change in progress, or to_lane < 0
   int gap_follower_id = -2, gap_leader_id = -2;  ///< track ids of the chosen gap (-1: open, -2: none)
   int aborts = 0;
+  /// Headway relaxation after a change into a short gap: the IDM headway starts at relax_tau and
+  /// returns to tau over relax_time_s; relax_left is the time still to go [s].
+  double relax_tau = 0.0, relax_left = 0.0;
   bool Changing() const { return to_lane >= 0; }
 };
 

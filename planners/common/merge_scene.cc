@@ -8,6 +8,9 @@
 namespace merge {
 namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kTableStep = 2.0;     // [m]
+constexpr double kTableBehind = 20.0;  // [m]
+constexpr double kTableAhead = 500.0;  // [m]
 
 // The side of `lane` on which `target` lies at the ego's position: a direct neighbour if there is
 // one, else by the sign of the ego's offset from the target lane's centreline.
@@ -71,9 +74,18 @@ MergeScene::MergeScene(const Observation& observation, int target_lane,
     if (interval_end > -kInf && (source_ends_ || interval_end < lane.length())) {
       deadline_ = std::min(deadline_, interval_end);
     }
-    if (std::isfinite(deadline_)) {
-      deadline_in_next_ = road.MapToLane(source_, deadline_, 0.0, next_).p;
+    // The source centreline's image in the next lane, for ToNext.
+    const Lane& next_lane = road.lane(next_);
+    table_p0_ = std::max(0.0, ego.state.p - kTableBehind);
+    const double table_p1 = std::min(lane.length(), ego.state.p + kTableAhead);
+    double hint = road.MapToLane(source_, table_p0_, 0.0, next_).p;
+    for (double p = table_p0_; p <= table_p1 + 1e-9; p += kTableStep) {
+      const LanePoint image = next_lane.ProjectNear(lane.PositionFast(p), hint, 30.0);
+      hint = image.p;
+      table_p_.push_back(image.p);
+      table_d_.push_back(image.d);
     }
+    if (std::isfinite(deadline_)) deadline_in_next_ = ToNext(deadline_, 0.0).p;
   }
   source_vehicles_ = VehiclesInLane(road.lane(source_), observation.others, params.lane_overlap);
   if (next_ != source_) {
@@ -106,7 +118,14 @@ bool MergeScene::ChangeAllowedAt(double p) const {
 }
 
 LanePoint MergeScene::ToNext(double p, double d) const {
-  return road_->MapToLane(source_, p, d, next_);
+  const double x = (p - table_p0_) / kTableStep;
+  if (table_p_.size() < 2 || !(x >= 0.0) || x > static_cast<double>(table_p_.size() - 1)) {
+    return road_->MapToLane(source_, p, d, next_);
+  }
+  const std::size_t i = std::min(static_cast<std::size_t>(x), table_p_.size() - 2);
+  const double f = x - static_cast<double>(i);
+  return LanePoint{(1.0 - f) * table_p_[i] + f * table_p_[i + 1],
+                   (1.0 - f) * table_d_[i] + f * table_d_[i + 1] + d};
 }
 
 }  // namespace merge

@@ -68,7 +68,9 @@ class MergeScene {
 
   /// True if a change from the source towards the next lane is allowed at source p.
   bool ChangeAllowedAt(double p) const;
-  /// Source-lane coordinates mapped into the next lane (Road::MapToLane).
+  /// Source-lane coordinates mapped into the next lane: interpolated from a table of the source
+  /// centreline's image (every 2 m from 20 m behind the ego to 500 m ahead; d carried over as an
+  /// offset, exact for parallel lanes), Road::MapToLane outside it.
   LanePoint ToNext(double p, double d) const;
 
  private:
@@ -79,6 +81,8 @@ class MergeScene {
   bool source_ends_ = false;
   std::vector<LaneVehicle> source_vehicles_, next_vehicles_, none_;
   std::vector<Gap> gaps_;
+  double table_p0_ = 0.0;
+  std::vector<double> table_p_, table_d_;  // the source centre at table_p0_ + 2 i in the next lane
   std::vector<PredictedObstacle> obstacles_;
 };
 

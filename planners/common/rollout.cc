@@ -127,6 +127,10 @@ RolloutResult RolloutMerge(const MergeScene& scene, const MergePolicyParams& par
       const Lane& lane = road.lane(lane_index);
       double p = ego.state.p, d = ego.state.d;
       if (lane_index != ego.state.lane) {
+        // The other lane only while the ego's rectangle crosses its own lane's boundary (the
+        // projection is the expensive part of a step).
+        const double own_half = 0.5 * road.lane(ego.state.lane).WidthFast(ego.state.p);
+        if (std::abs(ego.state.d) + 0.5 * ego.width < own_half + kTtcOverlap) continue;
         const LanePoint mapped = road.MapToLane(ego.state.lane, ego.state.p, ego.state.d,
                                                 lane_index);
         p = mapped.p;

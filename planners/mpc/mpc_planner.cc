@@ -362,6 +362,7 @@ bool MpcParams::IsValid(std::string* error) const {
         {"collision_lat_margin_m", collision_lat_margin},
         {"collision_time_gap_s", collision_time_gap}, {"gap_min_m", gap_min},
         {"gap_time_front_s", gap_time_front}, {"gap_time_rear_s", gap_time_rear},
+        {"gap_urgency_shrink", gap_urgency_shrink},
         {"lane_overlap_m", lane_overlap}, {"usable_width_margin_m", usable_width_margin}}) {
     if (!non_negative(value)) {
       return Fail(error, std::string("MpcParams: ") + name + " must be >= 0");
@@ -597,6 +598,19 @@ PlanResult MpcPlanner::DoPlan(const Observation& observation, const PlanningBudg
       members.push_back(GapMember{static_cast<int>(i), frame[i][0].p});
     }
   }
+  // Forced merging: the time parts of the windows shrink as the merge lane runs out (as the
+  // rule planners' gap acceptance, planners/common/gap_acceptance.h), urgency u = how far the
+  // ego is from where a change becomes allowed to the deadline.
+  // At step k the urgency is taken where the ego would be at its current speed (a gap too
+  // small now may be acceptable where the ego meets it).
+  const bool forced = !in_target && corridor.deadline_p < kUnbounded &&
+                      corridor.change_from_p < kUnbounded;
+  const auto urgency_at = [&](double p) {
+    if (!forced) return 0.0;
+    const double span = std::max(corridor.deadline_p - corridor.change_from_p, 1.0);
+    return std::clamp((p - corridor.change_from_p) / span, 0.0, 1.0);
+  };
+  const double urgency = urgency_at(problem.p0);
   std::vector<MpcGap> gaps;
   for (const Gap& enumerated : EnumerateGaps(std::move(members))) {
     MpcGap gap;
@@ -614,15 +628,17 @@ PlanResult MpcPlanner::DoPlan(const Observation& observation, const PlanningBudg
     bool reachable = false;
     for (int k = 0; k < num_steps; ++k) {
       const double t = problem.steps[k].t_end;
+      const double window_scale =
+          1.0 - params_.gap_urgency_shrink * urgency_at(problem.p0 + problem.v0 * t);
       if (gap.follower >= 0 && frame[gap.follower][k + 1].valid) {
         const FramePoint& f = frame[gap.follower][k + 1];
         gap.lo[k] = f.p + 0.5 * (vehicles[gap.follower].length + ego.length) + params_.gap_min +
-                    params_.gap_time_rear * f.v;
+                    window_scale * params_.gap_time_rear * f.v;
       }
       if (gap.leader >= 0 && frame[gap.leader][k + 1].valid) {
         const FramePoint& l = frame[gap.leader][k + 1];
         gap.hi[k] = l.p - 0.5 * (vehicles[gap.leader].length + ego.length) - params_.gap_min -
-                    params_.gap_time_front * l.v;
+                    window_scale * params_.gap_time_front * l.v;
       }
       if (gap.lo[k] > gap.hi[k]) continue;
       if (reach_hi[k] >= gap.lo[k] && reach_lo[k] <= gap.hi[k]) reachable = true;
@@ -798,6 +814,7 @@ PlanResult MpcPlanner::DoPlan(const Observation& observation, const PlanningBudg
   auto& stats = result.stats;
   stats["gaps"] = static_cast<double>(candidates.size());
   stats["chosen_gap"] = best->gap->index;
+  stats["urgency"] = urgency;
   const auto [leader_id, follower_id] = key_of(*best->gap);
   stats["gap_leader_id"] = leader_id;
   stats["gap_follower_id"] = follower_id;

@@ -30,7 +30,11 @@
 //  3. Gaps. The vehicles in the target lane (rectangle reaching `lane_overlap_m` into it) are
 //     sorted by p; the gaps before, between and after them define p-windows over time,
 //       lo(t) = p_F(t) + (L_F + L)/2 + gap_min_m + gap_time_rear_s * v_F,
-//       hi(t) = p_L(t) - (L_L + L)/2 - gap_min_m - gap_time_front_s * v_L.
+//       hi(t) = p_L(t) - (L_L + L)/2 - gap_min_m - gap_time_front_s * v_L,
+//     the time parts scaled by 1 - gap_urgency_shrink * u, u in [0, 1] how far the ego would
+//     have come at its current speed by t from where the change becomes allowed to the deadline
+//     (forced merging, as the rule planners' gap acceptance: without it no window fits a dense
+//     platoon's 35 m gaps at 23 m/s).
 //     Gaps the ego cannot reach within the horizon are dropped; of the rest the `max_gaps`
 //     nearest to the ego's constant-speed prediction are kept. Once in the target lane only the
 //     ego's own gap is kept (its window then acts as car following).
@@ -113,6 +117,8 @@ struct MpcParams {
   double gap_min = 2.0;               ///< bumper-to-bumper part of a gap window [m], key gap_min_m
   double gap_time_front = 0.8;        ///< [s] behind the gap's leader, key gap_time_front_s
   double gap_time_rear = 0.6;         ///< [s] ahead of the gap's follower, key gap_time_rear_s
+  double gap_urgency_shrink = 0.7;    ///< the time parts' reduction at u = 1 [-], key
+                                      ///< gap_urgency_shrink
   double lane_overlap = 0.3;          ///< a vehicle reaching this far into the target lane is
                                       ///< in it [m], key lane_overlap_m
   double in_lane_softness = 0.1;      ///< width of the smooth lane indicators [m], key
@@ -162,6 +168,7 @@ struct MpcParams {
     a->Visit("gap_min_m", &gap_min, yaml::NonNegative());
     a->Visit("gap_time_front_s", &gap_time_front, yaml::NonNegative());
     a->Visit("gap_time_rear_s", &gap_time_rear, yaml::NonNegative());
+    a->Visit("gap_urgency_shrink", &gap_urgency_shrink, yaml::InRange{0.0, 1.0});
     a->Visit("lane_overlap_m", &lane_overlap, yaml::NonNegative());
     a->Visit("in_lane_softness_m", &in_lane_softness, yaml::Positive());
     a->Visit("usable_width_margin_m", &usable_width_margin, yaml::NonNegative());

@@ -473,6 +473,9 @@ bool OmplSstParams::IsValid(std::string* error) const {
   if (!(zero_control_probability >= 0.0 && zero_control_probability <= 1.0)) {
     return Fail(error, "zero_control_probability must be in [0, 1]");
   }
+  if (!(headway_urgency_shrink >= 0.0 && headway_urgency_shrink <= 1.0)) {
+    return Fail(error, "headway_urgency_shrink must be in [0, 1]");
+  }
   if (!(gap_bias_probability >= 0.0 && gap_bias_probability <= 1.0)) {
     return Fail(error, "gap_bias_probability must be in [0, 1]");
   }
@@ -568,10 +571,30 @@ PlanResult OmplSstPlanner::DoPlan(const Observation& observation, const Planning
       observation.target_lane >= road.num_lanes()) {
     throw std::invalid_argument("ego lane or target lane is not a lane of the road");
   }
-  const SpaceTimeMergeParams& model = params_.model;
   const VehicleLimits& limits = observation.limits;
   const double period =
       observation.control_period > 0.0 ? observation.control_period : context_.control_period;
+
+  // ---- The merge policy's view of the call: the reachable gaps (rule seeds, sampling bias).
+  // Its heading rate is capped at what the search allows per period, so that its rollouts are
+  // plans of SST's control space rather than plans the conversion has to slow down.
+  MergePolicyParams policy = params_.seed_policy;
+  policy.dtheta_rate_max =
+      std::min(policy.dtheta_rate_max, params_.model.max_dtheta_change / period);
+  const MergeScene scene(observation, observation.target_lane, policy.Scene());
+  // Forced merging: the predicted vehicles' headway boxes shrink as the merge lane runs out
+  // (urgency u from where the change becomes allowed to the deadline, at step k where the ego
+  // would be at its current speed), as the rule planners' critical gaps do; with the full
+  // 0.8 s no plan fits a dense platoon's 35 m gaps at 23 m/s.
+  const bool forced = scene.needs_change() && std::isfinite(scene.deadline()) &&
+                      std::isfinite(scene.change_from());
+  const auto urgency_at = [&](double p) {
+    if (!forced) return 0.0;
+    const double span = std::max(scene.deadline() - scene.change_from(), 1.0);
+    return std::clamp((p - scene.change_from()) / span, 0.0, 1.0);
+  };
+  const double urgency = urgency_at(ego.state.p);
+  const SpaceTimeMergeParams& model = params_.model;
 
   // ---- Time grid: OMPL propagates one control period per step; validity is checked every
   // `check` seconds within it; a motion lasts 1..max_periods periods.
@@ -587,8 +610,13 @@ PlanResult OmplSstPlanner::DoPlan(const Observation& observation, const Planning
 
   const MergeCorridor& corridor = CorridorFor(observation);
   const OrientedBox ego_now = BoxAt(VehiclePose{ego.position, ego.heading}, ego.length, ego.width);
+  std::vector<double> headway_scale(prediction_steps + 1, 1.0);
+  for (int k = 0; k <= prediction_steps; ++k) {
+    headway_scale[k] =
+        1.0 - params_.headway_urgency_shrink * urgency_at(ego.state.p + ego.state.v * k * check);
+  }
   const PredictedTraffic traffic(road, observation.others, model, check, prediction_steps,
-                                 &ego_now);
+                                 &ego_now, headway_scale);
   const SpaceTimeMergeProblem problem(road, corridor, traffic, model, limits, ego.length,
                                       ego.width);
   const SpaceTimeState start = problem.StartState(observation);
@@ -603,12 +631,7 @@ PlanResult OmplSstPlanner::DoPlan(const Observation& observation, const Planning
   }
   if (std::isfinite(ramp_end)) stats["merge_lane_end_m"] = ramp_end - start.p;
 
-  // ---- The merge policy's view of the call: the reachable gaps (rule seeds, sampling bias).
-  // Its heading rate is capped at what the search allows per period, so that its rollouts are
-  // plans of SST's control space rather than plans the conversion has to slow down.
-  MergePolicyParams policy = params_.seed_policy;
-  policy.dtheta_rate_max = std::min(policy.dtheta_rate_max, model.max_dtheta_change / period);
-  const MergeScene scene(observation, observation.target_lane, policy.Scene());
+  stats["urgency"] = urgency;
   const PolicyEgo policy_ego{ego.state, ego.a, ego.dtheta, ego.length, ego.width};
   const std::vector<ReachableGap> reachable = ReachableGaps(scene, policy, policy_ego, limits);
   stats["reachable_gaps"] = static_cast<double>(reachable.size());

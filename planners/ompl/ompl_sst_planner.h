@@ -86,6 +86,9 @@ namespace merge {
 inline MergePolicyParams DefaultSeedPolicy() {
   MergePolicyParams policy;
   policy.tau = 1.0;
+  // The search's traffic does not react to the ego: a seed that relies on the new follower
+  // braking (the rule's forced merge near the lane's end) is invalid in it by construction.
+  policy.acceptance.lag_brake_urgent = 0.0;
   return policy;
 }
 
@@ -104,6 +107,11 @@ struct OmplSstParams {
   /// P(a state sample lies in a reachable gap's window of the target lane instead of uniformly
   /// in the reachable set) [-]
   double gap_bias_probability = 0.3;
+  /// The headway of the predicted vehicles' boxes (time_headway_s) shrinks by this fraction at
+  /// urgency 1 (the ego at the merge deadline), linearly from 0 where the change becomes
+  /// allowed, evaluated at each prediction step where the ego would be at its current speed: a
+  /// forced merge accepts short gaps near the lane's end [-], key headway_urgency_shrink.
+  double headway_urgency_shrink = 0.7;
 
   // ---- Rule seeds (see the header comment).
   bool rule_seeds = true;  ///< roll out the merge policy as candidate plans
@@ -154,6 +162,7 @@ struct OmplSstParams {
     a->Visit("zero_control_probability", &zero_control_probability, yaml::InRange{0.0, 1.0});
     a->Visit("warm_start", &warm_start);
     a->Visit("gap_bias_probability", &gap_bias_probability, yaml::InRange{0.0, 1.0});
+    a->Visit("headway_urgency_shrink", &headway_urgency_shrink, yaml::InRange{0.0, 1.0});
     a->Visit("rule_seeds", &rule_seeds);
     a->Visit("seed_gaps", &seed_gaps,
              yaml::Satisfies{[](int v) { return v >= 0; }, "an integer >= 0"});

@@ -147,7 +147,8 @@ double MergeCorridor::OuterEdge(double from_p, double to_p) const {
 
 PredictedTraffic::PredictedTraffic(const Road& road, const std::vector<VehicleMeasurement>& others,
                                    const SpaceTimeMergeParams& params, double step, int num_steps,
-                                   const OrientedBox* ego_now)
+                                   const OrientedBox* ego_now,
+                                   const std::vector<double>& headway_scale)
     : step_(step) {
   if (!(step > 0.0) || num_steps < 0) {
     throw std::invalid_argument("PredictedTraffic: step must be > 0 and num_steps >= 0");
@@ -217,7 +218,8 @@ PredictedTraffic::PredictedTraffic(const Road& road, const std::vector<VehicleMe
       const bool idm_model = params.prediction == TrafficPrediction::kIdm;
       const double pk = idm_model ? p[i] : tracks[i].p + tracks[i].v * t;
       const double vk = idm_model ? v[i] : tracks[i].v;
-      const double h = ramp[i] ? std::min(1.0, t / params.headway_ramp) : 1.0;
+      double h = ramp[i] ? std::min(1.0, t / params.headway_ramp) : 1.0;
+      if (static_cast<std::size_t>(k) < headway_scale.size()) h *= headway_scale[k];
       boxes.push_back(box_of(i, t, pk, vk, h));
     }
     if (params.prediction != TrafficPrediction::kIdm) continue;

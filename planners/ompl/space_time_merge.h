@@ -129,10 +129,13 @@ class MergeCorridor {
 class PredictedTraffic {
  public:
   /// `ego_now`: the ego's rectangle at t = 0, to find the vehicles whose headway it already
-  /// violates (see SpaceTimeMergeParams::time_headway); null: none does.
+  /// violates (see SpaceTimeMergeParams::time_headway); null: none does. `headway_scale`
+  /// (optional, one value per step k = 0..num_steps) multiplies time_headway at step k (forced
+  /// merging: shorter headways where the ego will be near the lane's end); empty: 1.
   PredictedTraffic(const Road& road, const std::vector<VehicleMeasurement>& others,
                    const SpaceTimeMergeParams& params, double step, int num_steps,
-                   const OrientedBox* ego_now = nullptr);
+                   const OrientedBox* ego_now = nullptr,
+                   const std::vector<double>& headway_scale = {});
 
   double step() const { return step_; }
   int num_steps() const { return static_cast<int>(boxes_.size()) - 1; }

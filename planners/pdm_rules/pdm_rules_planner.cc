@@ -90,21 +90,20 @@ PlanResult PdmRulesPlanner::DoPlan(const Observation& given, const PlanningBudge
     const std::vector<ReachableGap> reachable =
         ReachableGaps(scene, policy, policy_ego, observation.limits);
     const std::size_t gaps = std::min<std::size_t>(reachable.size(), params_.max_gaps);
-    for (std::size_t g = 0; g < gaps; ++g) {
+    // The policy's own gap choice (nullptr, as idm_mobil) and each of the earliest gaps fixed.
+    std::vector<const Gap*> targets = {nullptr};
+    for (std::size_t g = 0; g < gaps; ++g) targets.push_back(reachable[g].gap);
+    if (state_.Changing()) targets = {nullptr};  // a change under way goes on (or is aborted)
+    for (const Gap* gap : targets) {
       for (double offset : params_.speed_offsets) {
         for (double scale : params_.acceptance_scales) {
           Candidate candidate;
-          candidate.proposal.gap = reachable[g].gap;
+          candidate.proposal.gap = gap;
           candidate.proposal.speed_offset = offset;
           candidate.proposal.acceptance_scale = scale;
           candidates.push_back(candidate);
         }
       }
-    }
-    if (state_.Changing() || gaps == 0) {
-      // Go on with the change under way (the policy picks no new gap while changing).
-      Candidate go_on;
-      candidates.push_back(go_on);
     }
     Candidate stay;
     stay.proposal.merge = false;
@@ -151,7 +150,9 @@ PlanResult PdmRulesPlanner::DoPlan(const Observation& given, const PlanningBudge
     double weighted = (params_.w_progress * score.progress + params_.w_ttc * score.ttc +
                        params_.w_merge * score.merge + params_.w_comfort * score.comfort) /
                       weight_sum;
-    if (candidate.proposal.gap != nullptr && gap_ids(candidate.proposal.gap) == previous_gap) {
+    // The policy's own choice keeps its gap by its own hysteresis: it counts as the previous gap.
+    if (candidate.proposal.merge && (candidate.proposal.gap == nullptr ||
+                                     gap_ids(candidate.proposal.gap) == previous_gap)) {
       weighted += params_.hysteresis_bonus;
     }
     score.total = score.feasible ? weighted : 0.0;

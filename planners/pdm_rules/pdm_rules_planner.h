@@ -5,7 +5,8 @@
 // scored, the best one executed; in nuPlan it beat the learned planners. Here the proposals are
 // the merge policy of planners/common/merge_policy.h (IDM car following, gap alignment, the
 // calibrated gap-acceptance rule) with
-//   target gap  (the max_gaps gaps the ego can align with earliest, planners/common/gaps.h)
+//   target gap  (the policy's own choice, as idm_mobil makes it, and each of the max_gaps gaps
+//     the ego can align with earliest, planners/common/gaps.h)
 //   x speed offset (speed_offsets_mps, added to the gap's speed while aligning)
 //   x lane-change timing (acceptance_scales: the critical gaps scaled, so the change comes
 //     earlier or later),
@@ -25,8 +26,8 @@
 //   hysteresis_bonus (no dithering between equal gaps). The chosen proposal's first decision is
 //   executed, and its state (a change started, the gap) carried to the next call.
 // Deterministic. Stats give the number of proposals, the chosen one's score and terms and the
-// call's time; with the defaults (3 gaps x 3 x 3 + 1 proposals of 40 steps) a call takes about a
-// millisecond, within its 10 ms.
+// call's time; with the defaults ((1 + 2 gaps) x 3 x 3 + 1 proposals of 40 steps) a call takes a
+// few milliseconds, within its 10 ms (benchmarks/rule_planners_benchmark.cc).
 
 #include <memory>
 #include <string>
@@ -43,9 +44,9 @@ struct PdmRulesParams {
   MergePolicyParams policy;  ///< key policy (merge_policy.h's keys)
   double horizon = 8.0;      ///< rollout length [s], key horizon_s
   double step = 0.2;         ///< rollout step and decision period [s], key step_s
-  int max_gaps = 3;          ///< gaps proposed, key max_gaps
+  int max_gaps = 2;          ///< gaps proposed besides the policy's own choice, key max_gaps
   std::vector<double> speed_offsets = {-2.0, 0.0, 2.0};     ///< [m/s], key speed_offsets_mps
-  std::vector<double> acceptance_scales = {0.8, 1.0, 1.3};  ///< [-], key acceptance_scales
+  std::vector<double> acceptance_scales = {0.8, 1.0, 1.25};  ///< [-], key acceptance_scales
   double w_progress = 5.0, w_ttc = 5.0, w_merge = 4.0, w_comfort = 2.0;  ///< keys w_*
   double ttc_ok = 3.0;         ///< TTC from which the TTC term is 1 [s], key ttc_ok_s
   double comfort_accel = 2.5;  ///< [m/s^2], key comfort_accel_mps2

@@ -43,7 +43,7 @@ TEST(PlotResultsTest, EveryFigureExistsAndIsNotBlank) {
       dir, "name: plots\nseed: 9\nruns: 2\nwrite_traces: true\nscenarios: [" + ShippedScenario(3) +
                "]\nplanners:\n  - {name: human, type: human}\n  - {name: idm_mobil, type: "
                "idm_mobil, control_period_s: 0.2}\nsweep:\n  parameters:\n"
-               "    - {planner: idm_mobil, param: politeness, values: [0.1]}\n"));
+               "    - {planner: idm_mobil, param: keep_min_gap_m, values: [0.1]}\n"));
   RunnerOptions options;
   options.progress = false;
   options.out_dir = dir / "results";

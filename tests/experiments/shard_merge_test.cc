@@ -27,7 +27,7 @@ std::string Config(int seed) {
          "\nruns: 3\nwrite_traces: true\nreference: idm_mobil\nscenarios: [" + ShippedScenario(1) +
          "]\nplanners:\n  - {name: human, type: human}\n  - {name: idm_mobil, type: idm_mobil, "
          "control_period_s: 0.2}\nsweep:\n  parameters:\n"
-         "    - {planner: idm_mobil, param: politeness, values: [0.1]}\n";
+         "    - {planner: idm_mobil, param: keep_min_gap_m, values: [0.1]}\n";
 }
 
 std::filesystem::path RunShard(const ExperimentConfig& config, const std::filesystem::path& dir,
@@ -66,7 +66,7 @@ TEST(ShardMergeTest, MergedShardsEqualAnUnshardedRun) {
   EXPECT_TRUE(std::filesystem::exists(dir / "merged" / "summary.tex"));
   // Traces of every run, and the per-scenario files, are there.
   for (const char* file : {"lanes.csv", "others.csv", "recorded_ego.csv", "human_run002.csv",
-                           "idm_mobil_politeness=0.1__run001.csv"}) {
+                           "idm_mobil_keep_min_gap_m=0.1__run001.csv"}) {
     EXPECT_TRUE(std::filesystem::exists(dir / "merged" / "traces" / "scenario1_early_merge" / file)) << file;
   }
   const YAML::Node manifest = YAML::LoadFile((dir / "merged" / "manifest.yaml").string());

@@ -115,7 +115,7 @@ done
 [ "$state" = "idle" ] || { echo "FAIL: the node did not become idle (state '$state')"; exit 1; }
 echo "cluster up: slurmctld port ${ctld_port}, node ${host} idle"
 
-# A small sweep: human + idm_mobil + two politeness variants, 2 runs, one scenario: 8 runs.
+# A small sweep: human + idm_mobil + two keep_min_gap_m variants, 2 runs, one scenario: 8 runs.
 cat > "$work/config.yaml" <<YAML
 name: slurm_sweep
 seed: 21
@@ -128,7 +128,7 @@ planners:
 sweep:
   mode: one_at_a_time
   parameters:
-    - {planner: idm_mobil, param: politeness, values: [0.1, 0.5]}
+    - {planner: idm_mobil, param: keep_min_gap_m, values: [0.1, 0.5]}
 YAML
 
 rm -rf "$work/slurm_out" "$work/local"

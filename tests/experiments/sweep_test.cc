@@ -25,7 +25,7 @@ std::string Base(int runs = 2) {
          "\nwrite_traces: false\nscenarios: [" + ShippedScenario(1) +
          "]\nplanners:\n  - {name: human, type: human}\n"
          "  - name: idm_mobil\n    type: idm_mobil\n    control_period_s: 0.2\n"
-         "    params: {politeness: 0.3}\n";
+         "    params: {keep_min_gap_m: 0.3}\n";
 }
 
 std::vector<std::string> Names(const ExperimentConfig& config) {
@@ -47,20 +47,20 @@ TEST(SweepTest, OneAtATimeNamesOrderAndEffectiveValues) {
   const auto dir = TempDir("sweep_oat");
   const std::string sweep =
       "sweep:\n  mode: one_at_a_time\n  parameters:\n"
-      "    - {planner: idm_mobil, param: politeness, values: [0.1, 5e-1]}\n"
+      "    - {planner: idm_mobil, param: keep_min_gap_m, values: [0.1, 5e-1]}\n"
       "    - {setting: observation_noise.position_variance, values: [0.25]}\n"
       "    - {planner: idm_mobil, setting: control_period_s, values: [0.5]}\n"
       "    - {planner: idm_mobil, setting: vehicle_limits.dtheta_max_deg, values: [3]}\n";
   const ExperimentConfig config = LoadExperimentConfig(WriteConfig(dir, Base() + sweep));
   EXPECT_EQ(Names(config),
-            (std::vector<std::string>{"human", "idm_mobil", "idm_mobil[politeness=0.1]",
-                                      "idm_mobil[politeness=0.5]",
+            (std::vector<std::string>{"human", "idm_mobil", "idm_mobil[keep_min_gap_m=0.1]",
+                                      "idm_mobil[keep_min_gap_m=0.5]",
                                       "idm_mobil[observation_noise.position_variance=0.25]",
                                       "idm_mobil[control_period_s=0.5]",
                                       "idm_mobil[vehicle_limits.dtheta_max_deg=3]"}));
   const auto& v = config.variants;
-  EXPECT_DOUBLE_EQ(v[2].entry.params.node["politeness"].as<double>(), 0.1);
-  EXPECT_DOUBLE_EQ(v[1].entry.params.node["politeness"].as<double>(), 0.3);  // base untouched
+  EXPECT_DOUBLE_EQ(v[2].entry.params.node["keep_min_gap_m"].as<double>(), 0.1);
+  EXPECT_DOUBLE_EQ(v[1].entry.params.node["keep_min_gap_m"].as<double>(), 0.3);  // base untouched
   EXPECT_DOUBLE_EQ(v[4].simulation.noise.position_variance, 0.25);
   EXPECT_DOUBLE_EQ(v[1].simulation.noise.position_variance, 0.01);
   EXPECT_DOUBLE_EQ(v[5].control_period, 0.5);  // replaces the entry's own 0.2
@@ -95,9 +95,9 @@ TEST(SweepTest, OneAtATimeNamesOrderAndEffectiveValues) {
   const YAML::Node manifest = YAML::LoadFile((dir / "out" / "manifest.yaml").string());
   const YAML::Node variants = manifest["config"]["variants"];
   ASSERT_EQ(variants.size(), 7u);
-  EXPECT_EQ(variants[3]["name"].as<std::string>(), "idm_mobil[politeness=0.5]");
-  EXPECT_DOUBLE_EQ(variants[3]["params"]["politeness"].as<double>(), 0.5);
-  EXPECT_EQ(variants[3]["swept"]["politeness"].as<std::string>(), "0.5");
+  EXPECT_EQ(variants[3]["name"].as<std::string>(), "idm_mobil[keep_min_gap_m=0.5]");
+  EXPECT_DOUBLE_EQ(variants[3]["params"]["keep_min_gap_m"].as<double>(), 0.5);
+  EXPECT_EQ(variants[3]["swept"]["keep_min_gap_m"].as<std::string>(), "0.5");
   EXPECT_DOUBLE_EQ(variants[4]["settings"]["observation_noise"]["position_variance"].as<double>(), 0.25);
 }
 
@@ -105,19 +105,19 @@ TEST(SweepTest, GridIsTheCartesianProductWithQuotedNamesInRunsCsv) {
   const auto dir = TempDir("sweep_grid");
   const std::string sweep =
       "sweep:\n  mode: grid\n  include_base: false\n  parameters:\n"
-      "    - {planner: idm_mobil, param: politeness, values: [0.1, 0.5]}\n"
-      "    - {planner: idm_mobil, param: threshold_mps2, values: [0.1, 0.4]}\n"
+      "    - {planner: idm_mobil, param: keep_min_gap_m, values: [0.1, 0.5]}\n"
+      "    - {planner: idm_mobil, param: keep_brake_mps2, values: [0.1, 0.4]}\n"
       "    - {setting: control_period_s, values: [0.25]}\n";
   const ExperimentConfig config = LoadExperimentConfig(WriteConfig(dir, Base(1) + sweep));
   EXPECT_EQ(Names(config),
             (std::vector<std::string>{
                 "human",  // settings do not apply to the human reference; it runs as it is
-                "idm_mobil[politeness=0.1,threshold_mps2=0.1,control_period_s=0.25]",
-                "idm_mobil[politeness=0.1,threshold_mps2=0.4,control_period_s=0.25]",
-                "idm_mobil[politeness=0.5,threshold_mps2=0.1,control_period_s=0.25]",
-                "idm_mobil[politeness=0.5,threshold_mps2=0.4,control_period_s=0.25]"}));
-  EXPECT_DOUBLE_EQ(config.variants[3].entry.params.node["threshold_mps2"].as<double>(), 0.1);
-  EXPECT_DOUBLE_EQ(config.variants[3].entry.params.node["politeness"].as<double>(), 0.5);
+                "idm_mobil[keep_min_gap_m=0.1,keep_brake_mps2=0.1,control_period_s=0.25]",
+                "idm_mobil[keep_min_gap_m=0.1,keep_brake_mps2=0.4,control_period_s=0.25]",
+                "idm_mobil[keep_min_gap_m=0.5,keep_brake_mps2=0.1,control_period_s=0.25]",
+                "idm_mobil[keep_min_gap_m=0.5,keep_brake_mps2=0.4,control_period_s=0.25]"}));
+  EXPECT_DOUBLE_EQ(config.variants[3].entry.params.node["keep_brake_mps2"].as<double>(), 0.1);
+  EXPECT_DOUBLE_EQ(config.variants[3].entry.params.node["keep_min_gap_m"].as<double>(), 0.5);
   EXPECT_EQ(config.ReferenceVariant(), "human");
 
   RunnerOptions options;
@@ -151,8 +151,8 @@ TEST(SweepTest, NestedParamPathsAreCreated) {
 TEST(SweepTest, AnOutOfRangeValueIsReportedAtItsLine) {
   const auto dir = TempDir("sweep_bad_value");
   const std::string sweep =
-      "sweep:\n  parameters:\n    - planner: idm_mobil\n      param: politeness\n"
-      "      values:\n        - 0.2\n        - 5\n";
+      "sweep:\n  parameters:\n    - planner: idm_mobil\n      param: keep_min_gap_m\n"
+      "      values:\n        - 0.2\n        - -5\n";
   const auto file = WriteConfig(dir, Base() + sweep);
   try {
     LoadExperimentConfig(file);
@@ -161,7 +161,7 @@ TEST(SweepTest, AnOutOfRangeValueIsReportedAtItsLine) {
     const std::string message = error.what();
     EXPECT_NE(message.find(file.string() + ":18:"), std::string::npos) << message;
     EXPECT_NE(message.find("sweep.parameters[0].values[1]"), std::string::npos) << message;
-    EXPECT_NE(message.find("politeness"), std::string::npos) << message;
+    EXPECT_NE(message.find("keep_min_gap_m"), std::string::npos) << message;
   }
 }
 
@@ -173,14 +173,14 @@ TEST(SweepTest, MisconfiguredParametersAreErrors) {
   };
   const std::vector<Case> cases = {
       {"{setting: control_period, values: [1]}", "observation_noise.position_variance"},
-      {"{param: politeness, values: [1]}", "'planner'"},
-      {"{planner: idm, param: politeness, values: [1]}", "idm_mobil"},
+      {"{param: keep_min_gap_m, values: [1]}", "'planner'"},
+      {"{planner: idm, param: keep_min_gap_m, values: [1]}", "idm_mobil"},
       {"{planner: human, param: x, values: [1]}", "human"},
-      {"{planner: idm_mobil, param: politeness, setting: budget_ms, values: [1]}", "exactly one"},
+      {"{planner: idm_mobil, param: keep_min_gap_m, setting: budget_ms, values: [1]}", "exactly one"},
       {"{setting: budget_ms, values: []}", "non-empty"},
       {"{setting: budget_ms, values: [-5]}", "positive"},
       {"{setting: observation_noise.heading_variance, values: [x]}", "non-negative"},
-      {"{planner: idm_mobil, param: politeness, values: [0.2, 2e-1]}", "distinct variant names"},
+      {"{planner: idm_mobil, param: keep_min_gap_m, values: [0.2, 2e-1]}", "distinct variant names"},
   };
   for (const Case& c : cases) {
     const auto file = WriteConfig(dir, Base() + "sweep:\n  parameters:\n    - " + c.parameter + "\n");

@@ -310,12 +310,11 @@ TEST(IdmMobilClosedLoopTest, FollowsItsLeaderInTheTargetLaneAtTheIdmEquilibriumG
 
 TEST(IdmMobilDecisionTest, AStartedChangeIsKeptInAGapTooSmallToStartIn) {
   const Road road = OnRamp();
-  // Lane 1's p is x + 100 here. The follower in the target lane is 3 m/s slower than the ego,
-  // 6 m behind (bumper to bumper): above keep_min_gap_m = 1.5 m and not closing in, but with
-  // its anticipation (6 m + 3 m/s * 1 s) below the critical lag gap T_lag v_F (1 - s u) =
-  // 1.2 s * 17 m/s * (1 - 0.5 u) >= 10.2 m.
-  const double follower_p = 210.0 + 100.0 - 6.0 - 0.5 * (kEgoLength + 4.5);
-  const std::vector<Agent> tight = {Agent{1, 1, follower_p, 17.0}, Agent{2, 1, 360.0, 22.0}};
+  // Lane 1's p is x + 100 here. The follower in the target lane drives at the ego's 20 m/s,
+  // 4 m behind (bumper to bumper): above keep_min_gap_m = 1.5 m and not closing in, but below
+  // the critical lag gap T_lag v_F (1 - s u) = 1.1 s * 20 m/s * (1 - 0.7 u) >= 6.6 m.
+  const double follower_p = 210.0 + 100.0 - 4.0 - 0.5 * (kEgoLength + 4.5);
+  const std::vector<Agent> tight = {Agent{1, 1, follower_p, 20.0}, Agent{2, 1, 360.0, 22.0}};
   const EgoState in_change{210.0, 0.6, 20.0, 0};
   const EgoControl held{0.0, 0.03};
   // A wide gap: a change starts.
@@ -424,8 +423,8 @@ TEST(IdmMobilParamsTest, DefaultsAreValidAndDocumented) {
   EXPECT_TRUE(params.IsValid(&error)) << error;
   EXPECT_EQ(params.v_des, 27.8);
   // The calibrated gap-acceptance rule (planners/common/gap_acceptance.h).
-  EXPECT_EQ(params.acceptance.lead_time, 1.0);
-  EXPECT_EQ(params.acceptance.lag_time, 1.2);
+  EXPECT_EQ(params.acceptance.lead_time, 0.8);
+  EXPECT_EQ(params.acceptance.lag_time, 1.1);
   EXPECT_EQ(params.acceptance.min_gap, 3.0);
   EXPECT_TRUE(params.end_of_lane_obstacle);
   EXPECT_TRUE(params.Idm().IsValid());
@@ -448,7 +447,7 @@ TEST(IdmMobilParamsTest, ReadsKnownKeysWithUnitsAndDegrees) {
   EXPECT_EQ(params.v_des, 30.0);
   EXPECT_DOUBLE_EQ(params.dtheta_max, 4.0 * kPi / 180.0);
   EXPECT_FALSE(params.end_of_lane_obstacle);
-  EXPECT_EQ(params.acceptance.lead_time, 1.0);  // untouched default
+  EXPECT_EQ(params.acceptance.lead_time, 0.8);  // untouched default
   // The writer's output reads back to the same values.
   const IdmMobilParams again =
       yaml::LoadYamlString<IdmMobilParams>(yaml::SaveYamlString(params), "saved.yaml");

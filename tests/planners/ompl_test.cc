@@ -426,9 +426,12 @@ TEST(OmplSstClosedLoopTest, FallsBackToTheSafestPlanInLaneWhenTheTargetLaneIsBlo
   for (const CallRecord& call : loop.calls()) {
     EXPECT_EQ(Stat(call.result, "fallback"), 1.0) << "t = " << call.t;
     EXPECT_NE(Stat(call.result, "plan_source"), 3.0) << "t = " << call.t;  // never blind braking
-    if (call.t >= 10.0) {
-      EXPECT_LT(call.ego.v, 5.0) << "t = " << call.t;  // slow near the lane's end
-    }
+    // Always able to stop (at the vehicle limit) before the merge lane narrows below the car.
+    const double front = call.ego.p + 0.5 * kEgoLength;
+    double usable = front;
+    while (usable < kMergeLength && road.lane(0).Width(usable) >= kEgoWidth + 0.3) usable += 0.5;
+    EXPECT_LE(call.ego.v * call.ego.v / (2.0 * 4.0), usable - front + 1e-6)
+        << "t = " << call.t << " p = " << call.ego.p << " v = " << call.ego.v;
   }
   EXPECT_EQ(Stat(loop.calls().back().result, "failure_rate"), 1.0);
   EXPECT_EQ(loop.ego().lane, 0);

@@ -2,6 +2,12 @@
 // params at the paper's 1 s control period, on the hand-made on-ramp (tests/common/on_ramp.h):
 // the ego follows the paper's Frenet model holding each control, other vehicles drive at constant
 // speed (they neither yield nor brake), collisions and road bounds are checked at 25 Hz.
+//  - DensePlatoon: a platoon at 23 m/s in the target lane with bumper gaps of 20-35 m (the dense
+//    entry of issue 16, where the old idm_mobil merged in 0 of 10 runs); the ego enters at
+//    20 m/s. Every planner must merge, without a collision and without leaving the road. Known
+//    failure: pomdp_abt merges at 18 m/s after 4 s and is run into by the 23 m/s follower -- the
+//    paper's model predicts the follower to brake behind the ego by IDM, and this traffic does
+//    not (issue 22 measures the model's predictions of followers); asserted like the one below.
 //  - JammedTargetLane: the target lane is a standing queue (1.5 m gaps) over its whole length.
 //    The right answer is to stop before the merge lane's end; every planner must, without a
 //    collision and without leaving the road. Known failure: pomdp_abt drives on into the taper
@@ -94,6 +100,32 @@ class PlannerClosedLoopTest : public ::testing::TestWithParam<PlannerRegistratio
  protected:
   std::unique_ptr<Planner> Create() const { return GetParam().factory(yaml::RawNode{}); }
 };
+
+TEST_P(PlannerClosedLoopTest, DensePlatoonEveryPlannerMerges) {
+  const Road road = OnRamp();
+  // Lane 1's p is x + 100. The platoon's bumper gaps cycle through 20-35 m; its cars span the
+  // merge lane now and for the whole run (x from -200 to 520 at the start).
+  const double gaps[] = {22.0, 28.0, 35.0, 20.0, 31.0, 25.0, 33.0};
+  std::vector<Agent> platoon;
+  double p = 800.0 - 180.0;  // front car at x = 520
+  for (int i = 0; p > -100.0; ++i) {
+    platoon.push_back(Agent{100 + i, 1, p, 23.0});
+    p -= 4.5 + gaps[i % 7];
+  }
+  const std::unique_ptr<Planner> planner = Create();
+  const Outcome outcome = RunClosedLoop(*planner, road, EgoState{40.0, 0.0, 20.0, 0}, platoon,
+                                        14.0);
+  if (GetParam().type == "pomdp_abt") {  // known failure, see the file's comment
+    EXPECT_TRUE(outcome.merged);
+    EXPECT_GT(outcome.collisions, 0)
+        << "pomdp_abt now merges without a collision: remove its known failure";
+    return;
+  }
+  EXPECT_TRUE(outcome.merged) << "final p " << outcome.final_state.p << " v "
+                              << outcome.final_state.v;
+  EXPECT_EQ(outcome.collisions, 0);
+  EXPECT_EQ(outcome.off_road_steps, 0);
+}
 
 TEST_P(PlannerClosedLoopTest, JammedTargetLaneEveryPlannerStopsBeforeTheLanesEnd) {
   const Road road = OnRamp();

@@ -52,9 +52,9 @@ TEST(GapWindowTest, KeepsTheRequiredGapsAndMovesWithTheVehicles) {
 
 TEST(GapAcceptanceTest, CriticalGapsShrinkWithUrgency) {
   const GapAcceptanceParams rule;
-  EXPECT_DOUBLE_EQ(rule.CriticalLead(20.0, 0.0), 20.0);   // T_lead v
-  EXPECT_DOUBLE_EQ(rule.CriticalLag(20.0, 0.0), 24.0);    // T_lag v_F
-  EXPECT_DOUBLE_EQ(rule.CriticalLead(20.0, 1.0), 10.0);   // halved at the lane's end
+  EXPECT_DOUBLE_EQ(rule.CriticalLead(20.0, 0.0), 16.0);   // T_lead v
+  EXPECT_DOUBLE_EQ(rule.CriticalLag(20.0, 0.0), 22.0);    // T_lag v_F
+  EXPECT_DOUBLE_EQ(rule.CriticalLead(20.0, 1.0), 4.8);    // (1 - s) at the lane's end
   EXPECT_DOUBLE_EQ(rule.CriticalLag(1.0, 1.0), 1.5);      // g_min (1 - s_min)
   // A 15 m lead gap at equal speed: refused at u = 0, accepted at u = 1.
   const LaneVehicle leader{1, 100.0 + 15.0 + 4.5, 20.0, 4.5, 1.8};
@@ -65,7 +65,7 @@ TEST(GapAcceptanceTest, CriticalGapsShrinkWithUrgency) {
 TEST(GapAcceptanceTest, AFasterFollowerMustNotNeedToBrakeWhileThereIsTime) {
   const GapAcceptanceParams rule;
   // 50 m behind at 32 m/s, the ego at 20 m/s, u = 0.1: long enough by the critical lag gap
-  // (50 - 12 >= 1.2 * 32 * 0.95), but the follower needs 12^2 / (2 (50 - g_min')) - 1 = 0.53
+  // (50 - 12 >= 1.1 * 32 * 0.93), but the follower needs 12^2 / (2 (50 - g_min')) - 1 = 0.53
   // m/s^2 of braking, more than b_safe(0.1) = 0.2: refused; at the lane's end (b_safe = 2)
   // accepted.
   const LaneVehicle follower{2, 100.0 - 50.0 - 4.5, 32.0, 4.5, 1.8};
