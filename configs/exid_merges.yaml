@@ -26,6 +26,9 @@ planners:
   - name: idm_mobil
     type: idm_mobil
     control_period_s: 0.1
+  - name: pdm_rules            # PDM-Closed-style rules: merge-policy proposals scored by rollout
+    type: pdm_rules
+    control_period_s: 0.2      # 5 Hz, at most 10 ms per call
   - name: pomdp_abt
     type: pomdp_abt
   - name: mpc

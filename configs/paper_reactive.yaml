@@ -35,6 +35,9 @@ planners:                      # the planner list of configs/paper.yaml
   - name: idm_mobil
     type: idm_mobil
     control_period_s: 0.1      # reactive rules plan at 10 Hz
+  - name: pdm_rules            # PDM-Closed-style rules: merge-policy proposals scored by rollout
+    type: pdm_rules
+    control_period_s: 0.2      # 5 Hz, at most 10 ms per call
   - name: pomdp_abt
     type: pomdp_abt
   - name: mpc

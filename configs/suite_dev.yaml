@@ -33,6 +33,10 @@ planners:
     label: IDM/MOBIL
     type: idm_mobil
     control_period_s: 0.1
+  - name: pdm_rules            # PDM-Closed-style rules: merge-policy proposals scored by rollout
+    label: PDM rules
+    type: pdm_rules
+    control_period_s: 0.2      # 5 Hz, at most 10 ms per call
   - name: pomdp_abt
     label: POMDP-ABT
     type: pomdp_abt

@@ -25,11 +25,13 @@ struct LaneVehicle {
 /// The vehicles of `others` in `lane`: the projection lies strictly inside the lane's extent and
 /// the rectangle reaches at least `overlap` [m] into the lane's corridor,
 ///   |d| - W/2 < w(p)/2 - overlap
-/// (so a vehicle straddling two lanes is in both). Speed: velocity . lane heading, at least 0.
-/// Sorted by p (ties by track id), so neighbours and gaps follow from the order.
+/// (so a vehicle straddling two lanes is in both), now or -- moving sideways at its measured
+/// lateral speed -- within `anticipation` [s] (a vehicle cutting in counts as a leader before it
+/// arrives). Speed: velocity . lane heading, at least 0. Sorted by p (ties by track id), so
+/// neighbours and gaps follow from the order.
 std::vector<LaneVehicle> VehiclesInLane(const Lane& lane,
                                         const std::vector<VehicleMeasurement>& others,
-                                        double overlap);
+                                        double overlap, double anticipation = 0.0);
 
 /// Bumper-to-bumper gap from a rear vehicle (centre p_rear, length l_rear) to a front one [m].
 inline double BumperGap(double p_rear, double l_rear, double p_front, double l_front) {

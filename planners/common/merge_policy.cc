@@ -136,6 +136,7 @@ bool MergePolicyParams::IsValid(std::string* error) const {
   if (!positive(dtheta_rate_max)) return fail("dtheta_rate_max must be > 0");
   if (!positive(max_jerk)) return fail("max_jerk must be > 0");
   if (!non_negative(lane_overlap)) return fail("lane_overlap must be >= 0");
+  if (!non_negative(lateral_anticipation)) return fail("lateral_anticipation_s must be >= 0");
   if (!non_negative(usable_width_margin)) return fail("usable_width_margin must be >= 0");
   return true;
 }

@@ -100,11 +100,16 @@ struct MergePolicyParams {
 
   // ---- Perception and the lane's end.
   double lane_overlap = 0.3;         ///< [m], key lane_overlap_m
+  /// A vehicle moving sideways into a lane counts as in it this long before it arrives [s], key
+  /// lateral_anticipation_s (cut-ins: a merger ahead, a weaving driver).
+  double lateral_anticipation = 1.0;
   double usable_width_margin = 0.3;  ///< [m], key usable_width_margin_m
   bool end_of_lane_obstacle = true;  ///< brake for a virtual stopped obstacle at the deadline
 
   IdmParams Idm() const;
-  MergeSceneParams Scene() const { return MergeSceneParams{lane_overlap, usable_width_margin}; }
+  MergeSceneParams Scene() const {
+    return MergeSceneParams{lane_overlap, lateral_anticipation, usable_width_margin};
+  }
 
   template <typename Archive>
   void Serialize(Archive* a) {
@@ -131,6 +136,7 @@ struct MergePolicyParams {
     a->VisitDegrees("dtheta_rate_max_deg_per_s", &dtheta_rate_max, yaml::Positive());
     a->Visit("max_jerk_mps3", &max_jerk, yaml::Positive());
     a->Visit("lane_overlap_m", &lane_overlap, yaml::NonNegative());
+    a->Visit("lateral_anticipation_s", &lateral_anticipation, yaml::NonNegative());
     a->Visit("usable_width_margin_m", &usable_width_margin, yaml::NonNegative());
     a->Visit("end_of_lane_obstacle", &end_of_lane_obstacle);
   }

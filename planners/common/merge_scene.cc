@@ -87,9 +87,11 @@ MergeScene::MergeScene(const Observation& observation, int target_lane,
     }
     if (std::isfinite(deadline_)) deadline_in_next_ = ToNext(deadline_, 0.0).p;
   }
-  source_vehicles_ = VehiclesInLane(road.lane(source_), observation.others, params.lane_overlap);
+  source_vehicles_ = VehiclesInLane(road.lane(source_), observation.others, params.lane_overlap,
+                                    params.lateral_anticipation);
   if (next_ != source_) {
-    next_vehicles_ = VehiclesInLane(road.lane(next_), observation.others, params.lane_overlap);
+    next_vehicles_ = VehiclesInLane(road.lane(next_), observation.others, params.lane_overlap,
+                                    params.lateral_anticipation);
   }
   gaps_ = EnumerateGaps(next_ != source_ ? next_vehicles_ : source_vehicles_);
   obstacles_.reserve(observation.others.size());

@@ -17,6 +17,7 @@ namespace merge {
 
 struct MergeSceneParams {
   double lane_overlap = 0.3;         ///< LaneVehicle membership, see VehiclesInLane [m]
+  double lateral_anticipation = 1.0;  ///< ... also if there within this [s] (cut-ins)
   double usable_width_margin = 0.3;  ///< a lane is usable while w >= ego width + this [m]
 };
 

@@ -41,7 +41,7 @@ TEST(ExidMergesConfigTest, MinedShippedDatasetRunsThroughTheConfig) {
 
   const ExperimentConfig config = LoadExperimentConfig(root / "configs" / "exid_merges.yaml");
   ASSERT_EQ(config.scenarios.size(), 3u);
-  EXPECT_EQ(config.variants.size(), 5u);  // the paper's five planners
+  EXPECT_EQ(config.variants.size(), 6u);  // the paper experiment's six planners
   for (int i = 0; i < 3; ++i) {
     const ScenarioSpec paper = LoadScenario(kSource / "configs" / "scenarios" /
                                             ("scenario" + std::to_string(i + 1) + ".yaml"));
