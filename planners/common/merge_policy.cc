@@ -350,31 +350,31 @@ EgoControl DecideMerge(const MergeScene& scene, const MergePolicyParams& params,
                                           : IdmAcceleration(s.v, 0.0, kIdmFreeRoadGap, idm);
         } else {
           // Head for a point inside the window: at the alignment time if the window is empty
-          // or out of reach now, else the nearer end of the window (moved inside).
-          double target_p;
-          double horizon;
+          // now, else the nearer end of the window (moved inside).
           if (window.Empty()) {
+            const double horizon = std::max(gap_time, 1.0);
             const GapWindow later =
-                WindowAt(next_vehicles, *gap, t + std::max(gap_time, 1.0), ego.length, lead, lag);
-            target_p = later.Empty() ? q.p : (std::isfinite(later.lo) && std::isfinite(later.hi)
-                                                  ? 0.5 * (later.lo + later.hi)
-                                                  : (std::isfinite(later.lo)
-                                                         ? later.lo + kOpenWindowMargin
-                                                         : later.hi - kOpenWindowMargin));
-            horizon = std::max(gap_time, 1.0);
+                WindowAt(next_vehicles, *gap, t + horizon, ego.length, lead, lag);
+            const double target_p =
+                later.Empty() ? q.p
+                              : (std::isfinite(later.lo) && std::isfinite(later.hi)
+                                     ? 0.5 * (later.lo + later.hi)
+                                     : (std::isfinite(later.lo) ? later.lo + kOpenWindowMargin
+                                                                : later.hi - kOpenWindowMargin));
             // The window's own motion is in target_p already (a point at t + horizon).
             a_align = 2.0 * (target_p - q.p - s.v * horizon) / (horizon * horizon);
           } else {
-            // A critically damped approach to a point inside the window (the window moves at
-            // the speed of the vehicle bounding it on the ego's side): speed matching first.
+            // A critically damped approach to a point inside the window, which moves at the
+            // speed of the vehicle bounding it on the ego's side (there is one: an open end
+            // cannot lie between the ego and the window): speed matching first.
             const double width = window.hi - window.lo;
             const double margin = std::isfinite(width) ? std::min(kOpenWindowMargin, 0.3 * width)
                                                        : kOpenWindowMargin;
-            target_p = q.p < window.lo ? window.lo + margin : window.hi - margin;
-            const LaneVehicle* bound = q.p < window.lo ? gap_follower : gap_leader;
-            const double v_bound = (bound != nullptr ? bound->v : v_gap) + proposal.speed_offset;
+            const bool behind = q.p < window.lo;
+            const double target_p = behind ? window.lo + margin : window.hi - margin;
+            const LaneVehicle* bound = behind ? gap_follower : gap_leader;
+            const double v_bound = bound->v + proposal.speed_offset;
             a_align = kAlignPosition * (target_p - q.p) + kAlignSpeed * (v_bound - s.v);
-            (void)horizon;
           }
         }
         a_align = std::clamp(a_align, -params.align_brake, params.a_max);

@@ -3,14 +3,17 @@
 // and simulates forward. At every decision, with the ego on a lane it must leave:
 //  1. Gap choice. Every gap of the next lane (planners/common/gaps.h) is asked when the ego could
 //     first be inside its window -- the calibrated critical lead / lag gaps
-//     (gap_acceptance.h) around the gap's vehicles, predicted at constant speed -- within
-//     gap_horizon_s, accelerating at most IDM's a_max and braking at most align_brake, before
-//     the point from which the change still fits before the deadline. The earliest gap wins
+//     (gap_acceptance.h) around the gap's vehicles, predicted at constant speed, at the urgency
+//     where the ego would meet the gap (a gap too small now may do further down the lane) --
+//     within gap_horizon_s, accelerating at most IDM's a_max and braking at most align_brake,
+//     before the point from which the change still fits before the deadline. The earliest gap wins
 //     (ahead, alongside or behind); the previous call's gap is kept while it is at most
 //     gap_hysteresis_s later than the best. A proposal may fix the gap instead.
-//  2. Alignment. Outside the window the ego heads for a point inside it (aim at the alignment
-//     time, reached with a constant acceleration); inside it matches the gap's speed (its
-//     leader's, else IDM's free road), plus the proposal's speed offset. IDM behind the own
+//  2. Alignment. Outside the window (at the current urgency, or at u = 1 if the gap is smaller
+//     than that) the ego approaches a point inside it, critically damped, matching the speed of
+//     the vehicle bounding the window (an empty window: a point of it at the alignment time,
+//     reached with a constant acceleration); inside it matches the gap's speed (its leader's,
+//     else IDM's free road); plus the proposal's speed offset. IDM behind the own
 //     lane's leader bounds it from above, and so does a virtual stopped obstacle at the deadline
 //     (minus the lateral reserve before a change has started: the distance the change needs at
 //     the heading limits from a stop, lateral / tan(dtheta_max)): once stopping there needs

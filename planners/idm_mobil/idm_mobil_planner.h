@@ -12,8 +12,9 @@
 //    observations and microscopic simulations", Phys. Rev. E 62 (2000) 1805-1824.
 //  - MOBIL: A. Kesting, M. Treiber, D. Helbing, "General Lane-Changing Model MOBIL for
 //    Car-Following Models", Transportation Research Record 1999 (2007) 86-94. For a mandatory
-//    merge MOBIL's incentive is always met near the lane's end, so only its safety criterion
-//    (the new follower's braking a~_n >= -b_safe) is kept, with b_safe growing with urgency.
+//    merge MOBIL's incentive is always met near the lane's end, so only its safety criterion is
+//    kept -- a bound b_safe on the braking the change imposes on the new follower, growing with
+//    urgency -- with a kinematic deceleration instead of IDM's (gap_acceptance.h says why).
 // Before issue 16 the baseline changed lanes only where MOBIL accepted the gap alongside; in
 // dense traffic faster than the ego it never found one (0 of 10 runs merged on a dense entry)
 // and stopped at the lane's end. It stops there now only when no gap can be reached.
