@@ -50,6 +50,10 @@ double RequiredBraking(double gap, double margin, double closing, double relief)
 }
 }  // namespace
 
+double ForcedMergeUrgency(double p, double from, double limit) {
+  return std::clamp((p - from) / std::max(limit - from, 1.0), 0.0, 1.0);
+}
+
 GapCheck CheckGap(double ego_p, double v, double length, const LaneVehicle* leader,
                   const LaneVehicle* follower, double t, double urgency,
                   const GapAcceptanceParams& params, double scale) {

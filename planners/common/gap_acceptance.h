@@ -77,6 +77,13 @@ struct GapAcceptanceParams {
   double MinGap(double urgency) const;
 };
 
+/// The forced-merge urgency at p: 0 where the change becomes allowed (`from`), 1 at `limit`
+/// (where it must have started or be done), linear between and clamped to [0, 1]; a stretch
+/// shorter than 1 m counts as 1 m. MPC's gap windows and OMPL's headway boxes use it; p, from and
+/// limit in one lane's coordinates [m]. (The merge policy measures the same urgency backwards
+/// from its limit, merge_policy.cc MergeFrame; equal up to rounding.)
+double ForcedMergeUrgency(double p, double from, double limit);
+
 /// What the rule found for one gap.
 struct GapCheck {
   bool lead_ok = true, lag_ok = true;

@@ -59,25 +59,6 @@ double LongitudinalReach::High(double t) const {
 }
 
 double EarliestAlignment(const std::vector<LaneVehicle>& vehicles, const Gap& gap,
-                         const LongitudinalReach& reach, double ego_length, double lead,
-                         double lag, double p_limit, double horizon, double step, double t0,
-                         double* aim) {
-  const int n = static_cast<int>(std::floor(horizon / step + 1e-9));
-  for (int k = 0; k <= n; ++k) {
-    const double t = k * step;
-    const GapWindow window = WindowAt(vehicles, gap, t0 + t, ego_length, lead, lag);
-    if (window.Empty() || window.lo > p_limit) continue;
-    const double lo = std::max(window.lo, reach.Low(t));
-    const double hi = std::min({window.hi, reach.High(t), p_limit});
-    if (lo <= hi) {
-      if (aim != nullptr) *aim = 0.5 * (lo + hi);
-      return t;
-    }
-  }
-  return std::numeric_limits<double>::infinity();
-}
-
-double EarliestAlignment(const std::vector<LaneVehicle>& vehicles, const Gap& gap,
                          const LongitudinalReach& reach, double ego_length,
                          const std::function<std::pair<double, double>(double)>& required,
                          double p_limit, double horizon, double step, double t0) {

@@ -56,19 +56,12 @@ struct LongitudinalReach {
   double High(double t) const;
 };
 
-/// The earliest time tau on a grid of `step` [s] in [0, horizon] at which the window of `gap`
-/// (with the given lead / lag gaps) at prediction time t0 + tau is non-empty, meets the ego's
-/// reach after tau and lies (its lo) before `p_limit`; +infinity if none. *aim receives a point
-/// inside both at that time.
-double EarliestAlignment(const std::vector<LaneVehicle>& vehicles, const Gap& gap,
-                         const LongitudinalReach& reach, double ego_length, double lead,
-                         double lag, double p_limit, double horizon, double step,
-                         double t0 = 0.0, double* aim = nullptr);
-
-/// As above, with the lead / lag gaps depending on where the ego would be (a forced merge
-/// accepts smaller gaps further down the lane): `required(p)` gives {lead, lag} [m] for an ego
-/// centre at next-lane p, evaluated where the ego's reach ends at each time (the most urgent
-/// point it could be at; the acceptance rule decides at the time itself).
+/// The earliest time tau on a grid of `step` [s] in [0, horizon] at which the window of `gap` at
+/// prediction time t0 + tau is non-empty, meets the ego's reach after tau and lies (its lo)
+/// before `p_limit`; +infinity if none. The lead / lag gaps depend on where the ego would be (a
+/// forced merge accepts smaller gaps further down the lane): `required(p)` gives {lead, lag} [m]
+/// for an ego centre at next-lane p, evaluated where the ego's reach ends at each time (the most
+/// urgent point it could be at; the acceptance rule decides at the time itself).
 double EarliestAlignment(const std::vector<LaneVehicle>& vehicles, const Gap& gap,
                          const LongitudinalReach& reach, double ego_length,
                          const std::function<std::pair<double, double>(double)>& required,

@@ -13,7 +13,9 @@
 #include "models/collision.h"
 #include "models/idm.h"
 #include "models/vehicle_models.h"
+#include "planners/common/gap_acceptance.h"
 #include "planners/common/gaps.h"
+#include "planners/common/merge_scene.h"
 #include "planners/mpc/mpc_problem.h"
 #include "planners/registry.h"
 
@@ -126,13 +128,6 @@ std::vector<PredictedVehicle> PredictOthers(const Road& road, const Observation&
 }
 
 // ---------------------------------------------------------------- the corridor
-
-// The last p from which `lane` stays at least min_width wide to its end (scanning back).
-double UsableEnd(const Lane& lane, double min_width) {
-  double p = lane.length();
-  while (p > 0.0 && lane.WidthFast(p) < min_width) p -= Lane::kTableStep;
-  return std::max(p, 0.0);
-}
 
 // Width of the neighbour of `lane` on `side` at p (0 if none).
 double NeighbourWidth(const Road& road, int lane, Side side, double p) {
@@ -472,7 +467,7 @@ PlanResult MpcPlanner::DoPlan(const Observation& observation, const PlanningBudg
   Corridor& corridor = problem.corridor;
   if (!in_target) {
     const Lane& source = road.lane(source_index);
-    const double usable = UsableEnd(source, ego.width + params_.usable_width_margin);
+    const double usable = UsableLaneEnd(source, 0.0, ego.width + params_.usable_width_margin);
     double change_from = kInf, deadline = usable;
     for (const NeighborInterval& interval : road.neighbors(source_index)) {
       if (interval.side != toward_target || interval.neighbor != target_index ||
@@ -606,9 +601,7 @@ PlanResult MpcPlanner::DoPlan(const Observation& observation, const PlanningBudg
   const bool forced = !in_target && corridor.deadline_p < kUnbounded &&
                       corridor.change_from_p < kUnbounded;
   const auto urgency_at = [&](double p) {
-    if (!forced) return 0.0;
-    const double span = std::max(corridor.deadline_p - corridor.change_from_p, 1.0);
-    return std::clamp((p - corridor.change_from_p) / span, 0.0, 1.0);
+    return forced ? ForcedMergeUrgency(p, corridor.change_from_p, corridor.deadline_p) : 0.0;
   };
   const double urgency = urgency_at(problem.p0);
   std::vector<MpcGap> gaps;

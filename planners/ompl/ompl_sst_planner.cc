@@ -589,9 +589,7 @@ PlanResult OmplSstPlanner::DoPlan(const Observation& observation, const Planning
   const bool forced = scene.needs_change() && std::isfinite(scene.deadline()) &&
                       std::isfinite(scene.change_from());
   const auto urgency_at = [&](double p) {
-    if (!forced) return 0.0;
-    const double span = std::max(scene.deadline() - scene.change_from(), 1.0);
-    return std::clamp((p - scene.change_from()) / span, 0.0, 1.0);
+    return forced ? ForcedMergeUrgency(p, scene.change_from(), scene.deadline()) : 0.0;
   };
   const double urgency = urgency_at(ego.state.p);
   const SpaceTimeMergeParams& model = params_.model;

@@ -12,10 +12,18 @@
 namespace merge {
 namespace {
 
+// A proposal's score terms.
+struct Score {
+  double total = 0.0;
+  bool feasible = false;        // no penalty applied
+  double first_failure = 0.0;   // [s] when infeasible
+  double progress = 0.0, ttc = 0.0, merge = 0.0, comfort = 0.0;
+};
+
 struct Candidate {
   MergeProposal proposal;
   RolloutResult rollout;
-  PdmRulesPlanner::Score score;
+  Score score;
 };
 
 }  // namespace

@@ -83,14 +83,6 @@ class PdmRulesPlanner : public Planner {
   std::string type() const override { return "pdm_rules"; }
   const PdmRulesParams& params() const { return params_; }
 
-  /// A proposal's score terms (exposed for tests).
-  struct Score {
-    double total = 0.0;
-    bool feasible = false;        ///< no penalty applied
-    double first_failure = 0.0;   ///< [s] when infeasible
-    double progress = 0.0, ttc = 0.0, merge = 0.0, comfort = 0.0;
-  };
-
  protected:
   void DoReset(std::uint64_t seed, const ScenarioContext& context) override;
   /// Stats: "proposals", "feasible_proposals", "chosen_score", "chosen_progress_m",
