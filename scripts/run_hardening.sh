@@ -17,7 +17,8 @@
 #   RUN_TESTS      0 skips the ctest step (default 1)
 #   CTEST_ARGS     extra ctest arguments of the first ctest pass (e.g. "-R Fuzz")
 #   TIMING_EXCLUDE ctest regex of the tests left out under the sanitizers because they depend on
-#                  wall-clock time (default: two ompl_sst determinism tests, see below; '' runs all)
+#                  wall-clock time (default: ompl_sst's determinism and closed-loop conformance
+#                  tests and others, see below; '' runs all)
 #
 # The committed seed corpora (tests/fuzz/corpus/<target>/) are copied to a temporary working
 # corpus, so they are never modified. A crashing input is kept in $BUILD_DIR/fuzz/<target>/
@@ -67,7 +68,10 @@ SIGNAL_TESTS='^IsolationTest\.'
 # their outcome depends on wall-clock time, which ASan stretches 3-10x:
 #  - two determinism tests of ompl_sst: SST stops at 10000 iterations or at half the 1 s planning
 #    budget, whichever comes first; under ASan 10000 iterations take about 0.5 s, so the clock
-#    decides and two searches with the same seed grow different trees;
+#    decides and two searches with the same seed grow different trees; for the same reason its
+#    two closed-loop conformance cases (tests/planners/planner_closed_loop_test.cc): with the
+#    clock deciding its searches, whether it stands still behind a jammed lane at the end of the
+#    30 s depends on the machine's load (0.63 m/s in one sanitizer run);
 #  - IsolationTest.CrashesAndHangsAreRecordedAndTheExperimentGoesOn: it gives each isolated run
 #    2 s before recording a hang, and an idm_mobil run of scenario 1 takes 1.7-2.0 s under ASan.
 #  - SuiteSanityTest replays the human in all of the suite's scenarios (a gigabyte of generated
@@ -75,7 +79,7 @@ SIGNAL_TESTS='^IsolationTest\.'
 #    code it exercises (generator, miner, loader, simulator) is covered there by the suite's and
 #    the paper's own tests.
 # Override with TIMING_EXCLUDE='' (or another ctest regex).
-TIMING_EXCLUDE="${TIMING_EXCLUDE-PlannerConformanceTest\.(ResetWithTheSameSeedRepeatsTheControls|TwoInstancesWithTheSameSeedGiveTheSameControls)/ompl_sst|IsolationTest\.CrashesAndHangsAreRecordedAndTheExperimentGoesOn|SuiteSanityTest\.}"
+TIMING_EXCLUDE="${TIMING_EXCLUDE-PlannerConformanceTest\.(ResetWithTheSameSeedRepeatsTheControls|TwoInstancesWithTheSameSeedGiveTheSameControls)/ompl_sst|PlannerClosedLoopTest\..*/ompl_sst|IsolationTest\.CrashesAndHangsAreRecordedAndTheExperimentGoesOn|SuiteSanityTest\.}"
 EXCLUDE="$SIGNAL_TESTS${TIMING_EXCLUDE:+|$TIMING_EXCLUDE}"
 
 failed=0  # set by any failing step; the fuzz targets run even after a test failure
