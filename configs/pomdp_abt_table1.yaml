@@ -35,7 +35,7 @@ planners:
         ucb_c: 200000              # c
         discount: 1                # gamma
         episode_end: after_new_action   # TAPIR's UCB search
-        replenish_attempts_per_particle: 10
+        replenish_attempts_per_particle: 2   # ours: rejection-sampling attempts per particle
       observation:
         threshold_m: .inf          # ours: one observation edge per action in the search
         velocity_weight_s: 1       # ours: distance = max_i |dpos_i| + 1 s |dvel_i|
@@ -71,4 +71,4 @@ planners:
       Q: {position_variance: 0, velocity_variance: 0}       # Table 1: 0
       R: {position_variance: 0.01, velocity_variance: 0.01, heading_variance: 0}
       lane_probability: {distance_exponent: 4, heading_gain: 3, min_probability: 0.001}
-      belief: {max_vehicles: 24, rebuild_ego_error_m: 3}
+      belief: {max_vehicles: 24, rebuild_ego_error_m: 3, update_share: 0.25}   # ours

@@ -155,11 +155,11 @@ Controller MakeController(Planner* planner, double budget_ms) {
     decision.control = result.control;
     decision.record.t = observation.time;
     decision.record.plan_ms = result.elapsed_ms;
-    decision.record.budget_ms = budget_ms;
+    decision.record.budget_ms = result.budget_ms;  // the runner's budget or the planner's own
     decision.record.status = result.status == PlanStatus::kOk        ? PlanCallStatus::kOk
                              : result.status == PlanStatus::kTimeout ? PlanCallStatus::kTimeout
                                                                      : PlanCallStatus::kError;
-    decision.record.deadline_miss = result.elapsed_ms > budget_ms;
+    decision.record.deadline_miss = result.elapsed_ms > result.budget_ms;
     decision.record.requested_a = result.control.a;
     decision.record.requested_dtheta = result.control.dtheta;
     decision.record.stats = result.stats;

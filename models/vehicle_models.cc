@@ -56,21 +56,6 @@ double HeadingAngleFast(const Lane& lane, double p) {
 
 }  // namespace
 
-NonEgoState StepNonEgo(const NonEgoState& state, double a, double dt, double nu1, double nu2) {
-  NonEgoState next = state;
-  if (a < 0.0 && state.v + a * dt < 0.0) {
-    // Stops within the step: travel v^2 / (2 |a|), then stand still.
-    next.p = state.p + 0.5 * state.v * state.v / -a + nu1;
-    next.v = nu2;
-  } else {
-    // Paper eqs. (modelNonEgoFirst..Last).
-    next.p = state.p + state.v * dt + 0.5 * a * dt * dt + nu1;
-    next.v = state.v + a * dt + nu2;
-  }
-  next.v = std::max(0.0, next.v);
-  return next;
-}
-
 EgoState StepEgo(const Road& road, const EgoState& state, const EgoControl& control, double dt) {
   return StepEgoImpl<ExactLookup>(road, state, control, dt);
 }

@@ -24,8 +24,22 @@ struct NonEgoState {
 /// Vehicles do not reverse (not in the paper, which never reaches v < 0 with its parameters): if
 /// the deceleration would stop the vehicle within the step (v + a dt < 0), it stops at
 /// p + v^2 / (2 |a|) (+ nu1) with v = 0; the speed after adding nu2 is clamped at 0.
-NonEgoState StepNonEgo(const NonEgoState& state, double a, double dt, double nu1 = 0.0,
-                       double nu2 = 0.0);
+/// Inline: the POMDP model calls it for every vehicle of every simulated step.
+inline NonEgoState StepNonEgo(const NonEgoState& state, double a, double dt, double nu1 = 0.0,
+                              double nu2 = 0.0) {
+  NonEgoState next = state;
+  if (a < 0.0 && state.v + a * dt < 0.0) {
+    // Stops within the step: travel v^2 / (2 |a|), then stand still.
+    next.p = state.p + 0.5 * state.v * state.v / -a + nu1;
+    next.v = nu2;
+  } else {
+    // Paper eqs. (modelNonEgoFirst..Last).
+    next.p = state.p + state.v * dt + 0.5 * a * dt * dt + nu1;
+    next.v = state.v + a * dt + nu2;
+  }
+  next.v = next.v > 0.0 ? next.v : 0.0;
+  return next;
+}
 
 /// s_0 = [p_0, d_0, v_0, mu_0] of the ego vehicle (paper, Topology Discretization).
 struct EgoState {

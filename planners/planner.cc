@@ -1,5 +1,6 @@
 #include "planners/planner.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <exception>
@@ -19,9 +20,12 @@ void Planner::Reset(std::uint64_t seed, const ScenarioContext& context) { DoRese
 
 PlanResult Planner::Plan(const Observation& observation, const PlanningBudget& budget) {
   const auto start = std::chrono::steady_clock::now();
+  PlanningBudget held = budget;
+  held.time_ms = std::min(budget.time_ms, OwnBudgetMs());
+  held.start = start;
   PlanResult result;
   try {
-    result = DoPlan(observation, budget);
+    result = DoPlan(observation, held);
   } catch (const std::exception& error) {
     result = PlanResult{};
     result.status = PlanStatus::kError;
@@ -38,7 +42,8 @@ PlanResult Planner::Plan(const Observation& observation, const PlanningBudget& b
     result.status = PlanStatus::kError;
     result.message = "planner returned a non-finite control";
   }
-  if (result.status == PlanStatus::kOk && result.elapsed_ms > budget.time_ms) {
+  result.budget_ms = held.time_ms;
+  if (result.status == PlanStatus::kOk && result.elapsed_ms > held.time_ms) {
     result.status = PlanStatus::kTimeout;
   }
   return result;

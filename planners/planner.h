@@ -3,7 +3,9 @@
 // base::Planner): a non-virtual Plan() that times the call and checks what comes back around a
 // protected virtual DoPlan(), so every planner is timed and guarded the same way by construction.
 
+#include <chrono>
 #include <cstdint>
+#include <limits>
 #include <map>
 #include <string>
 #include <vector>
@@ -12,9 +14,29 @@
 
 namespace merge {
 
-/// What a planner is given for one call.
+/// What a planner is given for one call. The budget covers the whole call -- belief update,
+/// preprocessing, search and post-processing -- so a planner that searches reads the clock
+/// against Deadline() rather than assuming a quiet machine.
 struct PlanningBudget {
+  using Clock = std::chrono::steady_clock;
   double time_ms = 1000.0;  ///< wall-clock budget for this call [ms] (steady clock)
+  /// When the call started; Planner::Plan sets it before DoPlan (a default value means "now").
+  Clock::time_point start{};
+
+  /// start + time_ms.
+  Clock::time_point Deadline() const { return At(1.0); }
+  /// start + share * time_ms: where a planner ends one phase of its call (e.g. its update).
+  Clock::time_point At(double share) const {
+    const Clock::time_point begin = start == Clock::time_point{} ? Clock::now() : start;
+    const double ms = share * time_ms;
+    if (!(ms < 1e12)) return Clock::time_point::max();  // no limit (or none representable)
+    return begin + std::chrono::duration_cast<Clock::duration>(
+                       std::chrono::duration<double, std::milli>(ms));
+  }
+  /// Milliseconds left until Deadline() (negative once it has passed).
+  double RemainingMs() const {
+    return std::chrono::duration<double, std::milli>(Deadline() - Clock::now()).count();
+  }
 };
 
 enum class PlanStatus {
@@ -40,6 +62,10 @@ struct PlanResult {
   std::map<std::string, double> stats;          ///< diagnostics, e.g. "tree_nodes"
   std::string message;                          ///< why, for kError
   double elapsed_ms = 0.0;                      ///< filled in by Planner::Plan
+  /// The budget the call was held to [ms], filled in by Planner::Plan: the given budget, or the
+  /// planner's own per-call limit (OwnBudgetMs) where that is smaller. A call longer than this
+  /// is a timeout and, in the runner, a deadline miss.
+  double budget_ms = 0.0;
 };
 
 /// What a planner knows about a scenario before the first call.
@@ -62,11 +88,17 @@ class Planner {
   void Reset(std::uint64_t seed, const ScenarioContext& context);
 
   /// Plans one control. Never throws: an exception from DoPlan becomes kError with its message, a
-  /// non-finite control becomes kError, and a call longer than budget.time_ms becomes kTimeout.
+  /// non-finite control becomes kError, and a call longer than its budget -- min(budget.time_ms,
+  /// OwnBudgetMs()) -- becomes kTimeout. DoPlan gets that budget with its start time set.
   PlanResult Plan(const Observation& observation, const PlanningBudget& budget);
 
   /// The registry type name, e.g. "idm_mobil".
   virtual std::string type() const = 0;
+
+  /// The planner's own per-call wall-clock limit [ms] where its parameters set one (pomdp_abt's
+  /// solver.time_budget_ms); +inf when it has none. A call is held to the smaller of this and the
+  /// runner's budget, so a call over its own limit counts as a deadline miss too.
+  virtual double OwnBudgetMs() const { return std::numeric_limits<double>::infinity(); }
 
  protected:
   /// Required. Called by Reset; clear all state of the previous run here.

@@ -517,6 +517,12 @@ bool MergingModel::CollidesDuring(const Ego& ego, const EgoMotion& motion, doubl
   const Lane& lane = road_->lane(ego.lane);
   const Vec2 ego_start = lane.ToGlobalFast(ego.p, ego.d);
   const Vec2 ego_end = lane.ToGlobalFast(motion.p_hat, motion.d_hat);
+  // The ego's pose at each instant, computed once for the vehicles that pass the pre-test.
+  constexpr int kMaxSubsteps = 16;
+  std::array<Vec2, kMaxSubsteps> ego_centre;
+  std::array<Vec2, kMaxSubsteps> ego_heading;
+  bool ego_poses_ready = false;
+  const int cached = std::min(m, kMaxSubsteps);
   for (int i = 0; i < num_vehicles_; ++i) {
     const auto k = static_cast<std::size_t>(i);
     const Lane& other_lane = road_->lane(state.lane[k]);
@@ -529,12 +535,29 @@ bool MergingModel::CollidesDuring(const Ego& ego, const EgoMotion& motion, doubl
     // Margin for the curvature of the paths between the instants (well below 1 m on highways).
     const double bound = std::sqrt(circle_bound_[k]) + 1.0;
     if ((r0 + tau * dr).squaredNorm() > bound * bound) continue;
+    if (!ego_poses_ready) {
+      for (int j = 0; j < cached; ++j) {
+        const double f = static_cast<double>(j) / m;
+        const double p = ego.p + f * (motion.p_hat - ego.p);
+        const double d = ego.d + f * (motion.d_hat - ego.d);
+        ego_heading[static_cast<std::size_t>(j)] = lane.HeadingFast(p);
+        const Vec2& h = ego_heading[static_cast<std::size_t>(j)];
+        ego_centre[static_cast<std::size_t>(j)] = lane.PositionFast(p) + d * Vec2(-h.y(), h.x());
+      }
+      ego_poses_ready = true;
+    }
     for (int j = 0; j < m; ++j) {
       const double f = static_cast<double>(j) / m;
-      const double p = ego.p + f * (motion.p_hat - ego.p);
-      const double d = ego.d + f * (motion.d_hat - ego.d);
-      const Vec2 heading = lane.HeadingFast(p);
-      const Vec2 centre = lane.PositionFast(p) + d * Vec2(-heading.y(), heading.x());
+      Vec2 heading, centre;
+      if (j < cached) {
+        heading = ego_heading[static_cast<std::size_t>(j)];
+        centre = ego_centre[static_cast<std::size_t>(j)];
+      } else {
+        const double p = ego.p + f * (motion.p_hat - ego.p);
+        const double d = ego.d + f * (motion.d_hat - ego.d);
+        heading = lane.HeadingFast(p);
+        centre = lane.PositionFast(p) + d * Vec2(-heading.y(), heading.x());
+      }
       const double q = state.p[k] + f * (next.p[k] - state.p[k]);
       const Vec2 other = other_lane.PositionFast(q);
       if ((other - centre).squaredNorm() > circle_bound_[k]) continue;

@@ -9,7 +9,7 @@
 //
 //   params:
 //     solver: {episodes: 10000, time_budget_ms: 0, depth: 10, particles: 1000, ucb_c: 200000,
-//              discount: 1, episode_end: after_new_action, replenish_attempts_per_particle: 10}
+//              discount: 1, episode_end: after_new_action, replenish_attempts_per_particle: 2}
 //     observation: {threshold_m: .inf, velocity_weight_s: 1, update_threshold_m: 2}
 //     actions: {a_mps2: [-1, -0.5, 0, 0.5, 1], dtheta_deg: [-2, -1, -0.5, 0, 0.5, 1, 2],
 //               keep_target_lane: true}
@@ -22,7 +22,7 @@
 //     Q: {position_variance: 0, velocity_variance: 0}
 //     R: {position_variance: 0.01, velocity_variance: 0.01, heading_variance: 0}
 //     lane_probability: {distance_exponent: 4, heading_gain: 3, min_probability: 0.001}
-//     belief: {max_vehicles: 24, rebuild_ego_error_m: 3}
+//     belief: {max_vehicles: 24, rebuild_ego_error_m: 3, update_share: 0.25}
 
 #include <limits>
 #include <string>
@@ -46,8 +46,13 @@ struct PomdpAbtSolverSettings {
   double discount = 1.0;    ///< gamma in (0, 1]
   /// Where episodes end (TAPIR's UCB search ends after the first untried action).
   abt::EpisodeEnd episode_end = abt::EpisodeEnd::kAfterNewAction;
-  /// Rejection-sampling attempts of the belief update per missing particle.
-  double replenish_attempts_per_particle = 10.0;
+  /// Rejection-sampling attempts of the belief update per missing particle (not in the paper).
+  /// 2, not 10: with Table 1's noise a propagated particle matches the real observation of
+  /// every modelled vehicle within 2 m in 3-8 % of attempts, so 10 attempts per particle cost
+  /// 10,000 model steps (a third of a planning call in scenario 2) to keep a few hundred
+  /// particles that the measurement gives as well; 2 keep a fifth as many at a fifth of the
+  /// cost, and the paper experiment's results did not change (README, "Speed").
+  double replenish_attempts_per_particle = 2.0;
 
   template <typename Archive>
   void Serialize(Archive* a) {
@@ -270,10 +275,17 @@ struct PomdpAbtBeliefSettings {
   /// position is farther than this from the model's one-step prediction of it [m] (the previous
   /// observation does not continue: e.g. a new run or a teleported ego). Key rebuild_ego_error_m.
   double rebuild_ego_error = 3.0;
+  /// The belief update's rejection sampling stops at this share of the call's budget (not in the
+  /// paper: the budget covers the whole call); the particles still missing then come from the
+  /// measurement, as when the attempts run out. At Table 1's settings (no time budget, 1 s
+  /// period) the attempt cap, solver.replenish_attempts_per_particle, ends it long before.
+  double update_share = 0.25;
   template <typename Archive>
   void Serialize(Archive* a) {
     a->Visit("max_vehicles", &max_vehicles, yaml::InRange{0.0, 24.0});
     a->Visit("rebuild_ego_error_m", &rebuild_ego_error, yaml::Positive());
+    a->Visit("update_share", &update_share,
+             yaml::Satisfies{[](double x) { return x > 0.0 && x <= 1.0; }, "a number in (0, 1]"});
   }
 };
 

@@ -1,5 +1,6 @@
 #include "planners/pomdp_abt/pomdp_abt_planner.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -12,6 +13,11 @@ namespace {
 
 // Two planning calls are consecutive when their times differ by the period within this [s].
 constexpr double kTimeTolerance = 1e-3;
+
+// The search ends this long before the call's deadline, at most (and at most 5 % of the budget):
+// the clock is read every few episodes and the work after the search takes microseconds.
+constexpr double kSearchReserveMs = 0.5;
+constexpr double kSearchReserveShare = 0.05;
 
 enum RebuildReason { kNone = 0, kFirstCall = 1, kVehicleSet = 2, kDiscontinuity = 3, kEmpty = 4 };
 
@@ -65,8 +71,12 @@ void PomdpAbtPlanner::Rebuild(const MergeMeasurement& measurement) {
   ++rebuilds_;
 }
 
-PlanResult PomdpAbtPlanner::DoPlan(const Observation& observation,
-                                   const PlanningBudget& /*budget: params.solver sets it*/) {
+double PomdpAbtPlanner::OwnBudgetMs() const {
+  return params_.solver.time_budget_ms > 0.0 ? params_.solver.time_budget_ms
+                                             : std::numeric_limits<double>::infinity();
+}
+
+PlanResult PomdpAbtPlanner::DoPlan(const Observation& observation, const PlanningBudget& budget) {
   if (model_ == nullptr) throw std::logic_error("pomdp_abt: Plan before Reset");
   if (observation.road != nullptr && observation.road != context_.road) {
     throw std::invalid_argument("pomdp_abt: the observation's road is not the run's road");
@@ -96,8 +106,8 @@ PlanResult PomdpAbtPlanner::DoPlan(const Observation& observation,
     ++time_index_;
     model_->SetMeasurement(measurement, time_index_);
     model_->BeginUpdate();
-    const abt::UpdateResult result =
-        solver_->Update(last_action_, model_->MakeObservation(measurement));
+    const abt::UpdateResult result = solver_->Update(
+        last_action_, model_->MakeObservation(measurement), budget.At(params_.belief.update_share));
     model_->EndUpdate();
     model_->SetRoot(measurement.ego, measurement.ego_dtheta, time_index_);
     update = result.stats;
@@ -106,7 +116,8 @@ PlanResult PomdpAbtPlanner::DoPlan(const Observation& observation,
   if (reason != kNone) Rebuild(measurement);
 
   // ---- Search.
-  const abt::PlanResult plan = solver_->Plan();
+  const double reserve_ms = std::min(kSearchReserveMs, kSearchReserveShare * budget.time_ms);
+  const abt::PlanResult plan = solver_->Plan(budget.At(1.0 - reserve_ms / budget.time_ms));
   if (plan.status != abt::PlanStatus::kOk) {
     throw std::runtime_error(std::string("pomdp_abt: the solver returned ") +
                              std::string(abt::ToString(plan.status)));
@@ -143,6 +154,7 @@ PlanResult PomdpAbtPlanner::DoPlan(const Observation& observation,
   if (std::isfinite(ego_error)) stats["ego_prediction_error_m"] = ego_error;
   stats["update_ms"] = rebuilt ? 0.0 : update.elapsed_ms;
   stats["solver_ms"] = s.elapsed_ms;
+  stats["update_stopped_by_time"] = !rebuilt && update.replenish_stopped_by_time ? 1.0 : 0.0;
 
   has_tree_ = true;
   last_action_ = plan.action;

@@ -28,6 +28,11 @@
 //     than belief.rebuild_ego_error_m from the model's prediction); or the update left no particle.
 //  3. Solver::Plan runs n_ep episodes (or until the time budget) and returns the action of best
 //     mean value (paper eq. policy); the control is that action's (a, Delta theta).
+// Time: the call is held to min(runner's budget, solver.time_budget_ms) from its start, the
+// update and any rebuild included. The update's rejection sampling stops at belief.update_share
+// of it; the search stops kSearchReserve before its end (what follows the search -- choosing
+// the action, the stats -- takes microseconds). At Table 1's settings (10,000 episodes, no time
+// budget, 1 s period) the episode count ends the search and the clock never decides.
 // The planner's randomness is one generator seeded at Reset; with the episode limit (no time
 // budget) a seed fixes every control.
 //
@@ -40,7 +45,7 @@
 //   belief_rebuilt (0/1), rebuild_reason (0 none, 1 first call, 2 vehicle set changed,
 //   3 discontinuity, 4 empty belief), belief_rebuilds (count in the run), vehicles,
 //   action (index), action_value (its mean discounted return), action_visits,
-//   ego_prediction_error_m, update_ms, solver_ms.
+//   ego_prediction_error_m, update_ms, solver_ms, update_stopped_by_time (0/1).
 
 #include <cstdint>
 #include <memory>
@@ -61,6 +66,8 @@ class PomdpAbtPlanner : public Planner {
   ~PomdpAbtPlanner() override;
 
   std::string type() const override { return "pomdp_abt"; }
+  /// solver.time_budget_ms where set (the call, belief update included, is held to it).
+  double OwnBudgetMs() const override;
   const PomdpAbtParams& params() const { return params_; }
 
   /// The model and solver of the current run (after Reset; for tests and benchmarks).

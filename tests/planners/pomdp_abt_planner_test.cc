@@ -189,10 +189,34 @@ TEST(PomdpAbtPlannerTest, TimeBudgetModeStopsAtTheBudget) {
   world.road = &road;
   world.others = {Vehicle(1, 0.0, 25.0)};
   const PlanResult result = planner.Plan(world.Observe(), PlanningBudget{1000.0});
-  ASSERT_EQ(result.status, PlanStatus::kOk);
+  ASSERT_NE(result.status, PlanStatus::kError);
+  // The call is held to the planner's own budget (the smaller one), the belief update included:
+  // the search ends at most 0.5 ms (kSearchReserveMs) before the call's deadline.
+  EXPECT_EQ(result.budget_ms, 15.0);
   EXPECT_EQ(Stat(result, "stop_by_time"), 1.0);
   EXPECT_GT(Stat(result, "episodes"), 0.0);
-  EXPECT_GE(Stat(result, "solver_ms"), 15.0);
+  EXPECT_GE(result.elapsed_ms, 14.5);
+  EXPECT_GE(Stat(result, "solver_ms"), 14.5 - Stat(result, "update_ms") - 1.0);
+}
+
+TEST(PomdpAbtPlannerTest, TheRunnersBudgetHoldsWhenItIsTheSmaller) {
+  const Road road = OnRamp();
+  PomdpAbtParams params = Small();
+  params.solver.episodes = 0;
+  params.solver.time_budget_ms = 200.0;
+  PomdpAbtPlanner planner(params);
+  planner.Reset(1, Context(road));
+  World world;
+  world.road = &road;
+  world.others = {Vehicle(1, 0.0, 25.0)};
+  const PlanResult result = planner.Plan(world.Observe(), PlanningBudget{20.0});
+  ASSERT_NE(result.status, PlanStatus::kError);
+  EXPECT_EQ(result.budget_ms, 20.0);
+  EXPECT_EQ(Stat(result, "stop_by_time"), 1.0);
+  EXPECT_GE(result.elapsed_ms, 19.0);
+  // With the episode limit and no time budget of its own, the runner's budget is the call's.
+  PomdpAbtPlanner limited(Small());
+  EXPECT_TRUE(std::isinf(limited.OwnBudgetMs()));
 }
 
 TEST(PomdpAbtPlannerTest, FactoryReadsParamsStrictly) {

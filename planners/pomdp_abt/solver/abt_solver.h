@@ -51,6 +51,7 @@
 //     solver.Update(plan.action, z);
 //   }
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -78,6 +79,12 @@ template <AbtModel Model>
   requires MatchableObservations<Model>
 class Solver {
  public:
+  using Clock = std::chrono::steady_clock;
+  /// A search reads the clock every this many episodes (an episode takes microseconds; a
+  /// steady_clock read on a virtual machine tens of nanoseconds).
+  static constexpr int kDeadlineCheckEpisodes = 4;
+  /// Rejection sampling reads the clock every this many attempts.
+  static constexpr int kDeadlineCheckAttempts = 16;
   using State = typename Model::State;
   using Observation = typename Model::Observation;
 
@@ -123,7 +130,12 @@ class Solver {
   /// One planning step: runs episodes from the root until SolverParams::episodes are done or
   /// time_budget_ms has passed (at least one episode), then returns the root action of best
   /// mean value (paper eq. 3). Reset() must have been called.
-  PlanResult Plan() {
+  PlanResult Plan() { return Plan(Clock::time_point::max()); }
+
+  /// Plan() that also stops at `deadline` (after at least one episode): the caller's clock for
+  /// the whole planning call, of which this search is one part. The clock is read every
+  /// kDeadlineCheckEpisodes episodes.
+  PlanResult Plan(Clock::time_point deadline) {
     RequireReset("Plan");
     const auto start = Clock::now();
     PlanResult result;
@@ -143,15 +155,18 @@ class Solver {
       return result;
     }
 
-    const bool timed = params_.time_budget_ms > 0.0;
-    const auto deadline =
-        start + std::chrono::duration_cast<Clock::duration>(
-                    std::chrono::duration<double, std::milli>(params_.time_budget_ms));
+    if (params_.time_budget_ms > 0.0) {
+      deadline = std::min(
+          deadline, start + std::chrono::duration_cast<Clock::duration>(
+                                std::chrono::duration<double, std::milli>(params_.time_budget_ms)));
+    }
+    const bool timed = deadline != Clock::time_point::max();
     const std::int64_t steps_before = model_steps_;
     int episodes = 0;
     stats.stop_reason = StopReason::kEpisodes;
     while (params_.episodes == 0 || episodes < params_.episodes) {
-      if (timed && episodes > 0 && Clock::now() >= deadline) {
+      if (timed && episodes > 0 && episodes % kDeadlineCheckEpisodes == 0 &&
+          Clock::now() >= deadline) {
         stats.stop_reason = StopReason::kTime;
         break;
       }
@@ -177,6 +192,13 @@ class Solver {
   /// is replenished to n_par particles as described at the top of this file. Throws
   /// std::invalid_argument for an action out of range.
   UpdateResult Update(int action, const Observation& observation) {
+    return Update(action, observation, Clock::time_point::max());
+  }
+
+  /// Update() whose rejection sampling stops at `deadline` (the clock is read every
+  /// kDeadlineCheckAttempts attempts); the particles still missing then come from the model's
+  /// MakeParticles as when the attempts run out (stats.replenish_stopped_by_time).
+  UpdateResult Update(int action, const Observation& observation, Clock::time_point deadline) {
     RequireReset("Update");
     const auto start = Clock::now();
     UpdateResult result;
@@ -204,7 +226,7 @@ class Solver {
     }
     stats.particles_before = beliefs_[child].num_particles;
 
-    Replenish(child, action, observation, &stats);
+    Replenish(child, action, observation, deadline, &stats);
 
     FreeTreeExcept(old_root, child);
     root_ = child;
@@ -255,8 +277,6 @@ class Solver {
   std::int64_t depletion_count() const { return depletion_count_; }
 
  private:
-  using Clock = std::chrono::steady_clock;
-
   /// Particles of a belief node are stored in chunks of this many history entries.
   static constexpr int kChunk = 8;
 
@@ -277,6 +297,9 @@ class Solver {
     std::int32_t visits = 0;                     // N(b, a)
     std::int32_t first_child = internal::kNone;  // head of the observation edge list
     std::uint16_t order = 0;
+    // 1 / sqrt(N(b, a)), kept by Backup: UCB then takes one square root per node instead of one
+    // per action (the slot stays 24 bytes).
+    float inv_sqrt_visits = 0.0f;
   };
 
   // One history entry of an episode: the particle `state` in its belief node, reached from
@@ -517,13 +540,11 @@ class Solver {
     if (node.allowed == num_actions_) {
       std::int64_t total = 0;
       for (int a = 0; a < num_actions_; ++a) total += slots[a].visits;
-      const double log_n = std::log(static_cast<double>(total));
+      const double scale = params_.ucb_c * std::sqrt(std::log(static_cast<double>(total)));
       int best = 0;
       double best_score = -std::numeric_limits<double>::infinity();
       for (int a = 0; a < num_actions_; ++a) {
-        const double score =
-            slots[a].mean +
-            params_.ucb_c * std::sqrt(log_n / static_cast<double>(slots[a].visits));
+        const double score = slots[a].mean + scale * slots[a].inv_sqrt_visits;
         if (score > best_score) {
           best_score = score;
           best = a;
@@ -533,13 +554,12 @@ class Solver {
     }
     std::int64_t total = 0;
     for (int k = 0; k < node.allowed; ++k) total += slots[slots[k].order].visits;
-    const double log_n = std::log(static_cast<double>(total));
+    const double scale = params_.ucb_c * std::sqrt(std::log(static_cast<double>(total)));
     int best = slots[0].order;
     double best_score = -std::numeric_limits<double>::infinity();
     for (int k = 0; k < node.allowed; ++k) {
       const ActionSlot& s = slots[slots[k].order];
-      const double score =
-          s.mean + params_.ucb_c * std::sqrt(log_n / static_cast<double>(s.visits));
+      const double score = s.mean + scale * s.inv_sqrt_visits;
       if (score > best_score) {
         best_score = score;
         best = slots[k].order;
@@ -616,7 +636,9 @@ class Solver {
       g = entry.reward + params_.discount * g;
       ActionSlot& action = actions_.block(entry.action_block)[entry.action];
       ++action.visits;
-      action.mean += (g - action.mean) / static_cast<double>(action.visits);
+      const double n = static_cast<double>(action.visits);
+      action.mean += (g - action.mean) / n;
+      action.inv_sqrt_visits = static_cast<float>(1.0 / std::sqrt(n));
       e = entry.prev;
     }
   }
@@ -653,7 +675,8 @@ class Solver {
   }
 
   void Replenish(std::int32_t child, int action, const Observation& observation,
-                 UpdateStats* stats) {
+                 Clock::time_point deadline, UpdateStats* stats) {
+    const bool timed = deadline != Clock::time_point::max();
     const int target = params_.num_particles;
     if (beliefs_[child].num_particles >= target) return;
     const auto max_attempts = static_cast<std::int64_t>(
@@ -661,6 +684,11 @@ class Solver {
     std::int64_t attempts = 0;
     while (!root_states_.empty() && beliefs_[child].num_particles < target &&
            attempts < max_attempts) {
+      if (timed && attempts % kDeadlineCheckAttempts == 0 && attempts > 0 &&
+          Clock::now() >= deadline) {
+        stats->replenish_stopped_by_time = true;
+        break;
+      }
       ++attempts;
       const std::int32_t source =
           root_states_[rng_.UniformInt(static_cast<std::uint32_t>(root_states_.size()))];

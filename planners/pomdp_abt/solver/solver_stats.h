@@ -36,6 +36,7 @@ struct UpdateStats {
   bool observation_in_tree = false;
   int particles_before = 0;       ///< particles of the new root before replenishment
   int replenish_attempts = 0;     ///< model steps spent on rejection sampling
+  bool replenish_stopped_by_time = false;  ///< the update's deadline ended rejection sampling
   int particles_replenished = 0;  ///< particles added by rejection sampling
   int particles_from_model = 0;   ///< particles added by Model::MakeParticles
   int root_particles = 0;         ///< particles of the new root after the update

@@ -3,6 +3,7 @@
 
 #include "planners/pomdp_abt/solver/abt_solver.h"
 
+#include <chrono>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -445,6 +446,83 @@ TEST(AbtSolverTest, ResetDiscardsTheTree) {
   EXPECT_EQ(again.action, first.action);
   EXPECT_EQ(again.stats.action_value, first.stats.action_value);
   EXPECT_EQ(again.stats.entries, first.stats.entries);
+}
+
+// ---- Deadlines: the caller's clock for the whole planning call ----------------------------
+
+TEST(AbtSolverTest, PlanStopsAtTheCallersDeadline) {
+  TigerModel model;
+  SolverParams params = TigerParams(0);  // no episode limit ...
+  params.time_budget_ms = 10000.0;       // ... and a time budget far beyond the deadline
+  Solver<TigerModel> solver(model, params);
+  solver.Reset(3);
+  const auto start = std::chrono::steady_clock::now();
+  const PlanResult plan = solver.Plan(start + std::chrono::milliseconds(20));
+  const double elapsed =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  ASSERT_EQ(plan.status, PlanStatus::kOk);
+  EXPECT_EQ(plan.stats.stop_reason, StopReason::kTime);
+  EXPECT_GT(plan.stats.episodes, 0);
+  EXPECT_GE(elapsed, 20.0);
+  EXPECT_LT(elapsed, 10000.0);
+  // A deadline already passed still runs at least one episode and returns an action.
+  const PlanResult late = solver.Plan(start);
+  EXPECT_EQ(late.status, PlanStatus::kOk);
+  EXPECT_GE(late.stats.episodes, 1);
+  EXPECT_LE(late.stats.episodes, Solver<TigerModel>::kDeadlineCheckEpisodes);
+}
+
+TEST(AbtSolverTest, UpdatePastItsDeadlineFillsTheBeliefFromTheModel) {
+  TigerModel model;
+  SolverParams params = TigerParams(200);
+  params.replenish_attempts_per_particle = 1000.0;  // the attempts would never end it
+  Solver<TigerModel> solver(model, params);
+  solver.Reset(4);
+  solver.Plan();
+  // An impossible observation with a deadline already passed: rejection sampling stops at its
+  // first clock read, the model's particles fill the root.
+  const UpdateResult update = solver.Update(TigerModel::kListen, TigerModel::kNoObservation,
+                                            std::chrono::steady_clock::now());
+  EXPECT_TRUE(update.stats.replenish_stopped_by_time);
+  EXPECT_EQ(update.stats.replenish_attempts, Solver<TigerModel>::kDeadlineCheckAttempts);
+  EXPECT_TRUE(update.stats.depleted);
+  EXPECT_EQ(update.stats.root_particles, 1000);
+  EXPECT_EQ(update.status, UpdateStatus::kOk);
+}
+
+// ---- The generator's normal deviates (ziggurat) ----------------------------------------------
+
+TEST(RngTest, GaussianHasTheStandardNormalsMomentsAndTails) {
+  Rng rng(12345);
+  constexpr int kSamples = 2000000;
+  double sum = 0.0, sum2 = 0.0, sum4 = 0.0;
+  int beyond_1 = 0, beyond_2 = 0, beyond_3 = 0, beyond_r = 0, negative = 0;
+  for (int i = 0; i < kSamples; ++i) {
+    const double x = rng.Gaussian();
+    ASSERT_TRUE(std::isfinite(x));
+    sum += x;
+    sum2 += x * x;
+    sum4 += x * x * x * x;
+    const double a = std::abs(x);
+    beyond_1 += a > 1.0;
+    beyond_2 += a > 2.0;
+    beyond_3 += a > 3.0;
+    beyond_r += a > internal::ZigguratTables::kR;  // drawn by the tail method
+    negative += x < 0.0;
+  }
+  const double n = kSamples;
+  EXPECT_NEAR(sum / n, 0.0, 0.003);
+  EXPECT_NEAR(sum2 / n, 1.0, 0.005);
+  EXPECT_NEAR(sum4 / n, 3.0, 0.03);
+  EXPECT_NEAR(negative / n, 0.5, 0.002);
+  // Two-sided tail probabilities of N(0, 1); 6 standard errors of a binomial count.
+  const auto expect_tail = [&](int count, double p) {
+    EXPECT_NEAR(count / n, p, 6.0 * std::sqrt(p * (1.0 - p) / n)) << "P(|x| > .) = " << p;
+  };
+  expect_tail(beyond_1, 0.31731050786);
+  expect_tail(beyond_2, 0.04550026390);
+  expect_tail(beyond_3, 0.00269979606);
+  expect_tail(beyond_r, 0.00057611);  // 2 (1 - Phi(3.4426))
 }
 
 }  // namespace
