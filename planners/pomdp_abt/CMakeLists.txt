@@ -5,4 +5,4 @@ target_sources(merge_planners PRIVATE
   ${CMAKE_CURRENT_SOURCE_DIR}/merging_model.cc
   ${CMAKE_CURRENT_SOURCE_DIR}/pomdp_abt_params.cc
   ${CMAKE_CURRENT_SOURCE_DIR}/pomdp_abt_planner.cc)
-target_link_libraries(merge_planners PUBLIC merge::abt_solver)
+target_link_libraries(merge_planners PUBLIC merge::abt_solver PRIVATE TBB::tbb)

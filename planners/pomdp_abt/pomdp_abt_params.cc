@@ -20,7 +20,9 @@ bool Positive(double v) { return std::isfinite(v) && v > 0.0; }
 
 abt::SolverParams PomdpAbtParams::Solver() const {
   abt::SolverParams p;
-  p.episodes = solver.episodes;
+  // Root-parallel: each of the trees runs its share of n_ep.
+  p.episodes = solver.threads > 1 ? (solver.episodes + solver.threads - 1) / solver.threads
+                                  : solver.episodes;
   p.time_budget_ms = solver.time_budget_ms;
   p.max_depth = solver.depth;
   p.ucb_c = solver.ucb_c;
@@ -32,11 +34,15 @@ abt::SolverParams PomdpAbtParams::Solver() const {
                                                               : observation.threshold;
   p.replenish_attempts_per_particle = solver.replenish_attempts_per_particle;
   p.episode_end = solver.episode_end;
+  p.deadline_from_caller = true;  // every planning call has a budget (PlanningBudget)
   return p;
 }
 
 bool PomdpAbtParams::IsValid(std::string* error) const {
   std::string why;
+  if (!(solver.threads >= 1 && solver.threads <= 64)) {
+    return Fail(error, "solver.threads must be in [1, 64]");
+  }
   if (!Solver().IsValid(&why)) return Fail(error, "solver: " + why);
   if (!(observation.threshold >= 0.0)) return Fail(error, "observation.threshold_m must be >= 0");
   if (!(observation.update_threshold >= 0.0) || !std::isfinite(observation.update_threshold)) {

@@ -9,7 +9,8 @@
 //
 //   params:
 //     solver: {episodes: 10000, time_budget_ms: 0, depth: 10, particles: 1000, ucb_c: 200000,
-//              discount: 1, episode_end: after_new_action, replenish_attempts_per_particle: 2}
+//              discount: 1, episode_end: after_new_action, replenish_attempts_per_particle: 2,
+//              threads: 1}
 //     observation: {threshold_m: .inf, velocity_weight_s: 1, update_threshold_m: 2}
 //     actions: {a_mps2: [-1, -0.5, 0, 0.5, 1], dtheta_deg: [-2, -1, -0.5, 0, 0.5, 1, 2],
 //               keep_target_lane: true}
@@ -22,7 +23,7 @@
 //     Q: {position_variance: 0, velocity_variance: 0}
 //     R: {position_variance: 0.01, velocity_variance: 0.01, heading_variance: 0}
 //     lane_probability: {distance_exponent: 4, heading_gain: 3, min_probability: 0.001}
-//     belief: {max_vehicles: 24, rebuild_ego_error_m: 3, update_share: 0.25}
+//     belief: {max_vehicles: 10, rebuild_ego_error_m: 3, update_share: 0.25}
 
 #include <limits>
 #include <string>
@@ -35,7 +36,8 @@ namespace merge {
 
 /// The ABT solver's settings (paper section 2.3, Table 1: c, N, n_ep, n_par, gamma).
 struct PomdpAbtSolverSettings {
-  /// n_ep: episodes per planning step; 0 = no episode limit (time_budget_ms must then be > 0).
+  /// n_ep: episodes per planning step; 0 = no episode limit: the call's budget (the smaller of
+  /// the runner's and time_budget_ms) alone ends the search.
   int episodes = 10000;
   /// Wall-clock budget per planning step [ms]; 0 = none. With both set, whichever comes first
   /// (the time-budget mode: the number of episodes reached is in the stats).
@@ -46,6 +48,13 @@ struct PomdpAbtSolverSettings {
   double discount = 1.0;    ///< gamma in (0, 1]
   /// Where episodes end (TAPIR's UCB search ends after the first untried action).
   abt::EpisodeEnd episode_end = abt::EpisodeEnd::kAfterNewAction;
+  /// Root-parallel search (not in the paper; G. Chaslot, M. Winands, H. J. van den Herik,
+  /// "Parallel Monte-Carlo Tree Search", CG 2008): `threads` independent trees, each with its own
+  /// belief of n_par particles, its own random stream and n_ep / threads episodes, searched at
+  /// once on TBB worker threads; the root actions' visits and mean returns are pooled and the
+  /// best pooled mean is executed. 1 (default) = the paper's single tree, one thread. Run the
+  /// experiment with -j 1 when threads > 1 (the runs already fill the cores).
+  int threads = 1;
   /// Rejection-sampling attempts of the belief update per missing particle (not in the paper).
   /// 2, not 10: with Table 1's noise a propagated particle matches the real observation of
   /// every modelled vehicle within 2 m in 3-8 % of attempts, so 10 attempts per particle cost
@@ -69,6 +78,7 @@ struct PomdpAbtSolverSettings {
                      {"at_depth", abt::EpisodeEnd::kAtDepth}});
     a->Visit("replenish_attempts_per_particle", &replenish_attempts_per_particle,
              yaml::NonNegative());
+    a->Visit("threads", &threads, yaml::InRange{1.0, 64.0});
   }
 };
 
@@ -269,8 +279,13 @@ struct PomdpAbtLaneProbabilitySettings {
 
 /// How the planner keeps its belief between planning calls.
 struct PomdpAbtBeliefSettings {
-  /// At most this many measured vehicles are modelled, the nearest to the ego (<= kMaxVehicles).
-  int max_vehicles = 24;
+  /// At most this many measured vehicles are modelled, the nearest to the ego (<= kMaxVehicles;
+  /// not in the paper, whose scenarios have at most 11 in range). 10, not 24: a model step costs
+  /// about linearly in the vehicles, and on the suite's dev split (1 run) 24 / 16 / 12 / 10 / 8
+  /// vehicles gave 35 / 35 / 36 / 39 / 33 % success with run p95 plan times of 42 / 33 / 29 /
+  /// 27 / 26 ms (median over runs) -- the vehicles beyond the nearest ten did not change the
+  /// plans' quality, only their cost.
+  int max_vehicles = 10;
   /// The tree is dropped and the belief rebuilt from the measurement when the ego's measured
   /// position is farther than this from the model's one-step prediction of it [m] (the previous
   /// observation does not continue: e.g. a new run or a teleported ego). Key rebuild_ego_error_m.

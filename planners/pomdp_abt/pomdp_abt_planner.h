@@ -35,6 +35,11 @@
 // budget, 1 s period) the episode count ends the search and the clock never decides.
 // The planner's randomness is one generator seeded at Reset; with the episode limit (no time
 // budget) a seed fixes every control.
+// Root-parallel mode (solver.threads = T > 1): T trees, each with its own model, belief and
+// generator (the first seeded as above, tree k by the seed mixed with k), do steps 2-3 at once on
+// TBB threads with n_ep / T episodes each; the root actions' visits and mean returns are pooled
+// over the trees (visit-weighted means) and the best pooled mean is the control. Stats then
+// sum episodes and model_steps over the trees and report the others for the first tree.
 //
 // Stats per call (PlanResult::stats, written into the trace's plan rows):
 //   episodes, model_steps, stop_by_time (0/1), tree_belief_nodes, tree_action_nodes,
@@ -50,6 +55,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "planners/planner.h"
 #include "planners/pomdp_abt/merging_model.h"
@@ -70,22 +76,36 @@ class PomdpAbtPlanner : public Planner {
   double OwnBudgetMs() const override;
   const PomdpAbtParams& params() const { return params_; }
 
-  /// The model and solver of the current run (after Reset; for tests and benchmarks).
-  MergingModel* model() { return model_.get(); }
-  abt::Solver<MergingModel>* solver() { return solver_.get(); }
+  /// The model and solver of the current run (after Reset; for tests and benchmarks); with
+  /// solver.threads > 1 those of the first tree.
+  MergingModel* model() { return workers_.empty() ? nullptr : workers_[0].model.get(); }
+  abt::Solver<MergingModel>* solver() {
+    return workers_.empty() ? nullptr : workers_[0].solver.get();
+  }
 
  protected:
   void DoReset(std::uint64_t seed, const ScenarioContext& context) override;
   PlanResult DoPlan(const Observation& observation, const PlanningBudget& budget) override;
 
  private:
-  void Rebuild(const MergeMeasurement& measurement);
+  // One search tree with its model (the model holds the tree's measurement and root ego): one
+  // per solver.threads, each with its own random stream.
+  struct Worker {
+    std::unique_ptr<MergingModel> model;
+    std::unique_ptr<abt::Solver<MergingModel>> solver;
+    std::uint64_t seed = 0;
+    abt::UpdateResult update;
+    abt::PlanResult plan;
+  };
+  void Rebuild(Worker& worker, const MergeMeasurement& measurement, int time_index);
+  // The belief update (or rebuild, reason != 0) and search of one tree.
+  void RunWorker(Worker& worker, const MergeMeasurement& measurement, int reason, int time_index,
+                 const PlanningBudget& budget);
 
   PomdpAbtParams params_;
   ScenarioContext context_;
   std::uint64_t seed_ = 0;
-  std::unique_ptr<MergingModel> model_;
-  std::unique_ptr<abt::Solver<MergingModel>> solver_;
+  std::vector<Worker> workers_;
   bool has_tree_ = false;
   bool first_reset_ = true;
   int last_action_ = -1;

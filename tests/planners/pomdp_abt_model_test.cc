@@ -671,10 +671,13 @@ TEST(PomdpAbtParamsTest, RejectsUnknownKeysAndBadValues) {
   p.actions.dthetas = {0.0};
   EXPECT_FALSE(p.IsValid());
   p = PomdpAbtParams{};
-  p.solver.episodes = 0;  // no limit at all
+  p.solver.episodes = 0;  // no episode limit: every planning call's budget ends the search
+  EXPECT_TRUE(p.IsValid());
+  p.solver.threads = 0;
   std::string error;
   EXPECT_FALSE(p.IsValid(&error));
-  EXPECT_NE(error.find("solver"), std::string::npos);
+  EXPECT_NE(error.find("solver.threads"), std::string::npos);
+  EXPECT_THROW(yaml::LoadYamlString<PomdpAbtParams>("solver: {threads: 0}"), yaml::YamlError);
 }
 
 }  // namespace

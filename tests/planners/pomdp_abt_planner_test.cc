@@ -272,3 +272,42 @@ TEST(PomdpAbtPlannerTest, MergesInScenario1WithoutCollision) {
 
 }  // namespace
 }  // namespace merge
+
+namespace merge {
+namespace {
+
+// Root-parallel mode: two trees, each with half the episodes, pooled at the root.
+TEST(PomdpAbtPlannerTest, RootParallelTreesPoolTheirEpisodesAndAreReproducible) {
+  const Road road = OnRamp();
+  PomdpAbtParams params = Small();
+  params.solver.episodes = 400;
+  params.solver.threads = 2;
+  const auto run = [&](std::uint64_t seed) {
+    PomdpAbtPlanner planner(params);
+    planner.Reset(seed, Context(road));
+    World world;
+    world.road = &road;
+    world.others = {Vehicle(1, 10.0, 24.0), Vehicle(2, 90.0, 24.0)};
+    std::vector<double> controls;
+    for (int k = 0; k < 4; ++k) {
+      const PlanResult result = planner.Plan(world.Observe(), PlanningBudget{1000.0});
+      EXPECT_NE(result.status, PlanStatus::kError) << result.message;
+      EXPECT_EQ(Stat(result, "threads"), 2.0);
+      EXPECT_EQ(Stat(result, "episodes"), 400.0);  // 2 x 200
+      EXPECT_GT(Stat(result, "action_visits"), Stat(result, "episodes") / 35.0);
+      controls.push_back(result.control.a);
+      controls.push_back(result.control.dtheta);
+      world.Advance(result.control);
+    }
+    return controls;
+  };
+  // With the episode limit a seed fixes every control, whatever thread runs which tree.
+  EXPECT_EQ(run(7), run(7));
+  EXPECT_NO_THROW(run(8));
+  PomdpAbtParams bad = Small();
+  bad.solver.threads = 0;
+  EXPECT_FALSE(bad.IsValid());
+}
+
+}  // namespace
+}  // namespace merge

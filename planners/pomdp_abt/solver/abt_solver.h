@@ -130,7 +130,13 @@ class Solver {
   /// One planning step: runs episodes from the root until SolverParams::episodes are done or
   /// time_budget_ms has passed (at least one episode), then returns the root action of best
   /// mean value (paper eq. 3). Reset() must have been called.
-  PlanResult Plan() { return Plan(Clock::time_point::max()); }
+  PlanResult Plan() {
+    if (params_.episodes == 0 && params_.time_budget_ms <= 0.0) {
+      throw std::logic_error(
+          "abt::Solver::Plan: no episode limit and no time budget; call Plan(deadline)");
+    }
+    return Plan(Clock::time_point::max());
+  }
 
   /// Plan() that also stops at `deadline` (after at least one episode): the caller's clock for
   /// the whole planning call, of which this search is one part. The clock is read every

@@ -22,8 +22,12 @@ enum class EpisodeEnd {
 std::string_view ToString(EpisodeEnd episode_end);
 
 struct SolverParams {
-  /// n_ep: episodes per Plan() call. 0 = no episode limit (time_budget_ms must then be > 0).
+  /// n_ep: episodes per Plan() call. 0 = no episode limit (time_budget_ms must then be > 0,
+  /// or deadline_from_caller set).
   int episodes = 10000;
+  /// Every Plan() call gets a deadline (Plan(deadline)): with episodes = 0 and time_budget_ms = 0
+  /// that deadline alone ends the search, and Plan() without one throws std::logic_error.
+  bool deadline_from_caller = false;
   /// Wall-clock budget per Plan() call [ms], measured with std::chrono::steady_clock (not CPU
   /// time). 0 = no time limit. With both limits set, Plan() stops at whichever comes first.
   double time_budget_ms = 0.0;

@@ -23,7 +23,7 @@ bool SolverParams::IsValid(std::string* error) const {
     return Fail(error, "time_budget_ms = " + std::to_string(time_budget_ms) +
                            " must be finite and >= 0");
   }
-  if (episodes == 0 && time_budget_ms == 0.0) {
+  if (episodes == 0 && time_budget_ms == 0.0 && !deadline_from_caller) {
     return Fail(error, "episodes = 0 and time_budget_ms = 0: Plan() would never stop");
   }
   if (max_depth < 1) return Fail(error, "max_depth = " + std::to_string(max_depth) + " < 1");
