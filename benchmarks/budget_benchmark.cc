@@ -29,7 +29,6 @@
 #include "tests/common/on_ramp.h"
 
 namespace merge {
-namespace {
 
 using testing::Agent;
 
@@ -102,25 +101,34 @@ void BM_PlanAtBudget(benchmark::State& state, const PlannerUnderTest& under_test
   state.counters["over_10pct"] = share_above(budget_ms * 1.1);
 }
 
-// Enough calls for a p99 at the small budgets, a few runs at the large ones.
-void Budgets(benchmark::internal::Benchmark* b) {
-  for (const int budget : {5, 10, 20, 50, 100, 200, 500}) {
-    b->Arg(budget)->Iterations(std::max(2 * kCallsPerRun, 4000 / budget));
-  }
-  b->UseManualTime()->Unit(benchmark::kMillisecond);
-}
-
-BENCHMARK_CAPTURE(BM_PlanAtBudget, pomdp_abt,
-                  PlannerUnderTest{"pomdp_abt", "{solver: {episodes: 0}}"})
-    ->Apply(Budgets);
-BENCHMARK_CAPTURE(BM_PlanAtBudget, mpc, PlannerUnderTest{"mpc", "{}"})->Apply(Budgets);
-BENCHMARK_CAPTURE(BM_PlanAtBudget, ompl_sst, PlannerUnderTest{"ompl_sst", "{}"})->Apply(Budgets);
-BENCHMARK_CAPTURE(BM_PlanAtBudget, idm_mobil, PlannerUnderTest{"idm_mobil", "{}"})
-    ->Apply(Budgets);
-BENCHMARK_CAPTURE(BM_PlanAtBudget, pdm_rules, PlannerUnderTest{"pdm_rules", "{}"})
-    ->Apply(Budgets);
-
-}  // namespace
 }  // namespace merge
 
-BENCHMARK_MAIN();
+// Each (planner, budget) is registered on its own so that each gets its own number of calls:
+// enough for a p99 at the small budgets (4 s of calls), two runs at the large ones.
+int main(int argc, char** argv) {
+  using merge::PlannerUnderTest;
+  const std::vector<PlannerUnderTest> planners = {
+      {"pomdp_abt", "{solver: {episodes: 0}}"},
+      {"mpc", "{}"},
+      {"ompl_sst", "{}"},
+      {"idm_mobil", "{}"},
+      {"pdm_rules", "{}"},
+  };
+  for (const PlannerUnderTest& planner : planners) {
+    for (const int budget : {5, 10, 20, 50, 100, 200, 500}) {
+      benchmark::RegisterBenchmark(("BM_PlanAtBudget/" + planner.type).c_str(),
+                                   [planner](benchmark::State& state) {
+                                     merge::BM_PlanAtBudget(state, planner);
+                                   })
+          ->Arg(budget)
+          ->Iterations(std::max(2 * merge::kCallsPerRun, 4000 / budget))
+          ->UseManualTime()
+          ->Unit(benchmark::kMillisecond);
+    }
+  }
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

@@ -36,6 +36,8 @@ planners:
         discount: 1                # gamma
         episode_end: after_new_action   # TAPIR's UCB search
         replenish_attempts_per_particle: 2   # ours: rejection-sampling attempts per particle
+        threads: 1                 # ours: 1 tree; T > 1 = root-parallel, T trees of n_ep / T
+        episodes_include_reused: false   # ours: with a reused subtree run only the missing episodes
       observation:
         threshold_m: .inf          # ours: one observation edge per action in the search
         velocity_weight_s: 1       # ours: distance = max_i |dpos_i| + 1 s |dvel_i|

@@ -14,7 +14,7 @@
 # Budget: `budget_ms` is each call's wall-clock budget (Planner::Plan holds the call to it from
 # its start, belief update and preprocessing included; a longer call is a deadline miss).
 # pomdp_abt runs without its episode limit here (solver.episodes: 0), so the budget alone ends
-# its search; mpc caps its solves at 80 % of the budget, ompl_sst searches for half of it;
+# its search; mpc caps its solves at 70 % of the budget, ompl_sst searches for half of it;
 # idm_mobil and pdm_rules take no budget (their curves are flat: they finish in 1-5 ms).
 # The simulator waits for the planner (the control is applied at the call's time), so a budget
 # longer than the control period is allowed and changes no timing of the world.

@@ -142,7 +142,7 @@ struct MpcParams {
   // ---- Solver.
   int max_iterations = 10;     ///< Ceres iterations per gap, key max_iterations
   double max_solve_ms = 250.0; ///< wall-clock cap of all solves of one call [ms], key
-                               ///< max_solve_ms (also capped at 80 % of the call's budget)
+                               ///< max_solve_ms (also capped at 70 % of the call's budget)
 
   template <typename Archive>
   void Serialize(Archive* a) {

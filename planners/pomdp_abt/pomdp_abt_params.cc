@@ -34,6 +34,7 @@ abt::SolverParams PomdpAbtParams::Solver() const {
                                                               : observation.threshold;
   p.replenish_attempts_per_particle = solver.replenish_attempts_per_particle;
   p.episode_end = solver.episode_end;
+  p.episodes_include_reused = solver.episodes_include_reused;
   p.deadline_from_caller = true;  // every planning call has a budget (PlanningBudget)
   return p;
 }

@@ -10,7 +10,7 @@
 //   params:
 //     solver: {episodes: 10000, time_budget_ms: 0, depth: 10, particles: 1000, ucb_c: 200000,
 //              discount: 1, episode_end: after_new_action, replenish_attempts_per_particle: 2,
-//              threads: 1}
+//              threads: 1, episodes_include_reused: false}
 //     observation: {threshold_m: .inf, velocity_weight_s: 1, update_threshold_m: 2}
 //     actions: {a_mps2: [-1, -0.5, 0, 0.5, 1], dtheta_deg: [-2, -1, -0.5, 0, 0.5, 1, 2],
 //               keep_target_lane: true}
@@ -55,6 +55,10 @@ struct PomdpAbtSolverSettings {
   /// best pooled mean is executed. 1 (default) = the paper's single tree, one thread. Run the
   /// experiment with -j 1 when threads > 1 (the runs already fill the cores).
   int threads = 1;
+  /// With a reused subtree (only with a finite observation.threshold_m) the episodes already
+  /// through the new root count towards `episodes` (TAPIR's time saving from reuse; not in the
+  /// paper). false: every step runs n_ep new episodes.
+  bool episodes_include_reused = false;
   /// Rejection-sampling attempts of the belief update per missing particle (not in the paper).
   /// 2, not 10: with Table 1's noise a propagated particle matches the real observation of
   /// every modelled vehicle within 2 m in 3-8 % of attempts, so 10 attempts per particle cost
@@ -79,6 +83,7 @@ struct PomdpAbtSolverSettings {
     a->Visit("replenish_attempts_per_particle", &replenish_attempts_per_particle,
              yaml::NonNegative());
     a->Visit("threads", &threads, yaml::InRange{1.0, 64.0});
+    a->Visit("episodes_include_reused", &episodes_include_reused);
   }
 };
 

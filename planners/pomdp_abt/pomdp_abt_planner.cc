@@ -217,6 +217,7 @@ PlanResult PomdpAbtPlanner::DoPlan(const Observation& observation, const Plannin
   stats["solver_ms"] = s.elapsed_ms;
   stats["update_stopped_by_time"] = !rebuilt && update.replenish_stopped_by_time ? 1.0 : 0.0;
   if (workers_.size() > 1) stats["threads"] = static_cast<double>(workers_.size());
+  stats["reused_episodes"] = s.reused_episodes;
 
   has_tree_ = true;
   last_action_ = chosen;

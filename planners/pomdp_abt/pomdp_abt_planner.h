@@ -50,7 +50,8 @@
 //   belief_rebuilt (0/1), rebuild_reason (0 none, 1 first call, 2 vehicle set changed,
 //   3 discontinuity, 4 empty belief), belief_rebuilds (count in the run), vehicles,
 //   action (index), action_value (its mean discounted return), action_visits,
-//   ego_prediction_error_m, update_ms, solver_ms, update_stopped_by_time (0/1).
+//   ego_prediction_error_m, update_ms, solver_ms, update_stopped_by_time (0/1), reused_episodes
+//   (episodes through the root before the search: a reused subtree), threads (when > 1).
 
 #include <cstdint>
 #include <memory>

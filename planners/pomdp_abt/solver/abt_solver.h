@@ -168,9 +168,14 @@ class Solver {
     }
     const bool timed = deadline != Clock::time_point::max();
     const std::int64_t steps_before = model_steps_;
+    stats.reused_episodes = RootVisits();
+    int target = params_.episodes;
+    if (params_.episodes > 0 && params_.episodes_include_reused) {
+      target = std::max(1, params_.episodes - stats.reused_episodes);
+    }
     int episodes = 0;
     stats.stop_reason = StopReason::kEpisodes;
-    while (params_.episodes == 0 || episodes < params_.episodes) {
+    while (params_.episodes == 0 || episodes < target) {
       if (timed && episodes > 0 && episodes % kDeadlineCheckEpisodes == 0 &&
           Clock::now() >= deadline) {
         stats.stop_reason = StopReason::kTime;
@@ -232,9 +237,13 @@ class Solver {
     }
     stats.particles_before = beliefs_[child].num_particles;
 
+    // Free the old tree below its root first (all but the kept child's subtree), so that
+    // replenishment reuses those slots instead of growing the pools by the size of a large tree
+    // (a stall of hundreds of milliseconds after a long search); the old root's own particles
+    // are the replenishment's sources and go after it.
+    FreeBelowExcept(old_root, child);
     Replenish(child, action, observation, deadline, &stats);
-
-    FreeTreeExcept(old_root, child);
+    FreeNode(old_root);
     root_ = child;
     BeliefNode& root = beliefs_[root_];
     root.next_sibling = internal::kNone;
@@ -356,6 +365,9 @@ class Solver {
                                   ? static_cast<std::size_t>(params_.reserve_slots)
                                   : static_cast<std::size_t>(params_.num_particles) + 4 * episodes;
     states_.Reserve(slots, prototype_state_);
+    // The observations (one per belief node, often larger than a state) grow with beliefs_:
+    // one growth step of beliefs_ is at most one segment of them.
+    beliefs_.SetMaxGrowth(internal::SegmentedArray<Observation>::kPerSegment);
     beliefs_.Reserve(slots / 2, BeliefNode{});
     SyncObservations();
     chunks_.Reserve(slots / kChunk);
@@ -649,6 +661,16 @@ class Solver {
     }
   }
 
+  // Episodes through the root so far: the sum of its action nodes' visits.
+  int RootVisits() const {
+    const BeliefNode& root = beliefs_[root_];
+    if (root.action_block == internal::kNone) return 0;
+    const ActionSlot* slots = actions_.block(root.action_block);
+    int visits = 0;
+    for (int a = 0; a < num_actions_; ++a) visits += slots[a].visits;
+    return visits;
+  }
+
   int BestRootAction() const {
     const BeliefNode& root = beliefs_[root_];
     int best = 0;
@@ -724,32 +746,44 @@ class Solver {
     }
   }
 
-  // Frees the subtree of `root` except the subtree of `keep`.
-  void FreeTreeExcept(std::int32_t root, std::int32_t keep) {
+  // Frees every subtree below `root` except the subtree of `keep`; `root` itself stays.
+  void FreeBelowExcept(std::int32_t root, std::int32_t keep) {
     free_stack_.clear();
-    free_stack_.push_back(root);
+    PushChildren(root, keep);
     while (!free_stack_.empty()) {
       const std::int32_t b = free_stack_.back();
       free_stack_.pop_back();
-      ForEachEntry(b, [&](std::int32_t e) { states_.Release(EntryAt(e).state); });
-      BeliefNode& node = beliefs_[b];
-      live_entries_ -= node.num_particles;
-      for (std::int32_t c = node.head_chunk; c != internal::kNone; c = NextChunk(c)) {
-        chunks_.Release(c);
-      }
-      if (node.action_block != internal::kNone) {
-        const ActionSlot* slots = actions_.block(node.action_block);
-        for (int a = 0; a < num_actions_; ++a) {
-          for (std::int32_t c = slots[a].first_child; c != internal::kNone;
-               c = beliefs_[c].next_sibling) {
-            if (c != keep) free_stack_.push_back(c);
-          }
-        }
-        live_action_nodes_ -= node.tried;
-        actions_.Release(node.action_block);
-      }
-      beliefs_.Release(b);
+      PushChildren(b, keep);
+      FreeNode(b);
     }
+  }
+
+  void PushChildren(std::int32_t belief, std::int32_t keep) {
+    const BeliefNode& node = beliefs_[belief];
+    if (node.action_block == internal::kNone) return;
+    const ActionSlot* slots = actions_.block(node.action_block);
+    for (int a = 0; a < num_actions_; ++a) {
+      for (std::int32_t c = slots[a].first_child; c != internal::kNone;
+           c = beliefs_[c].next_sibling) {
+        if (c != keep) free_stack_.push_back(c);
+      }
+    }
+  }
+
+  // Frees one belief node: its particles (entries and states), its chunks and its action block
+  // (not its children: FreeBelowExcept does those first).
+  void FreeNode(std::int32_t b) {
+    ForEachEntry(b, [&](std::int32_t e) { states_.Release(EntryAt(e).state); });
+    BeliefNode& node = beliefs_[b];
+    live_entries_ -= node.num_particles;
+    for (std::int32_t c = node.head_chunk; c != internal::kNone; c = NextChunk(c)) {
+      chunks_.Release(c);
+    }
+    if (node.action_block != internal::kNone) {
+      live_action_nodes_ -= node.tried;
+      actions_.Release(node.action_block);
+    }
+    beliefs_.Release(b);
   }
 
   void FillTreeStats(PlanStats* stats) const {
@@ -779,7 +813,7 @@ class Solver {
   std::int32_t root_ = internal::kNone;
   std::vector<std::int32_t> root_entries_;  // root particles being sampled (entry ids)
   std::vector<std::int32_t> root_states_;   // and their states
-  std::vector<std::int32_t> free_stack_;    // scratch of FreeTreeExcept
+  std::vector<std::int32_t> free_stack_;    // scratch of FreeBelowExcept
   int live_action_nodes_ = 0;
   int live_entries_ = 0;
   std::int64_t model_steps_ = 0;

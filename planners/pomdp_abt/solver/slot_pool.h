@@ -104,16 +104,31 @@ class SlotPool {
 
   /// Ensures at least `count` slots can be allocated without growing.
   void EnsureFree(std::size_t count, const T& prototype) {
-    if (free_.size() < count) Grow(std::max(count - free_.size(), items_.size()), prototype);
+    // Exactly what is missing (rounded up to 1024): doubling here grew a pool by a whole large
+    // tree's states inside a timed belief update.
+    if (free_.size() < count) {
+      Grow((count - free_.size() + 1023) / 1024 * 1024, prototype);
+    }
   }
 
   std::int32_t Allocate(const T& prototype) {
-    if (free_.empty()) Grow(std::max<std::size_t>(items_.size() / 2, 1024), prototype);
+    // Grow by half the pool, but at most one segment at a time: constructing (and faulting in)
+    // tens of megabytes in one step stalled a long search by a tenth of its budget, between two
+    // of its clock reads.
+    if (free_.empty()) {
+      Grow(std::max<std::size_t>(
+               std::min({items_.size() / 2, SegmentedArray<T>::kPerSegment, max_growth_}), 1024),
+           prototype);
+    }
     const std::int32_t id = free_.back();
     free_.pop_back();
     ++live_;
     return id;
   }
+
+  /// Caps the slots added by one growth step of Allocate (e.g. to the segment of a parallel
+  /// array of larger objects that grows with this pool).
+  void SetMaxGrowth(std::size_t slots) { max_growth_ = slots; }
 
   void Release(std::int32_t id) {
     free_.push_back(id);  // never reallocates: capacity covers every slot
@@ -150,6 +165,7 @@ class SlotPool {
   SegmentedArray<T> items_;
   std::vector<std::int32_t> free_;
   int live_ = 0;
+  std::size_t max_growth_ = SegmentedArray<T>::kPerSegment;
 };
 
 /// Fixed-width blocks of a trivially copyable T: block b holds `width` contiguous items (a
@@ -178,7 +194,8 @@ class BlockPool {
 
   /// Returns a block id; its items hold stale values.
   std::int32_t Allocate() {
-    if (free_.empty()) Grow(std::max<std::size_t>(num_blocks_ / 2, 256));
+    // At most one segment per step (see SlotPool::Allocate).
+    if (free_.empty()) Grow(std::max<std::size_t>(std::min(num_blocks_ / 2, mask_ + 1), 256));
     const std::int32_t id = free_.back();
     free_.pop_back();
     ++live_;

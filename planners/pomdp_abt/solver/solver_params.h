@@ -25,6 +25,11 @@ struct SolverParams {
   /// n_ep: episodes per Plan() call. 0 = no episode limit (time_budget_ms must then be > 0,
   /// or deadline_from_caller set).
   int episodes = 10000;
+  /// With a reused subtree (the real observation mapped onto an edge of the previous tree), the
+  /// episodes already through the new root count towards `episodes`: Plan() runs only the
+  /// missing ones (at least one). TAPIR's way of saving time by reuse; off, every Plan() runs
+  /// `episodes` new ones.
+  bool episodes_include_reused = false;
   /// Every Plan() call gets a deadline (Plan(deadline)): with episodes = 0 and time_budget_ms = 0
   /// that deadline alone ends the search, and Plan() without one throws std::logic_error.
   bool deadline_from_caller = false;

@@ -56,6 +56,7 @@ struct PlanStats {
   static constexpr std::string_view kBudgetClock = "std::chrono::steady_clock";
 
   int episodes = 0;                ///< episodes run by this Plan()
+  int reused_episodes = 0;         ///< episodes through the root before this Plan() (reuse)
   std::int64_t model_steps = 0;    ///< Model::Step calls made by this Plan()
   BudgetMode budget_mode = BudgetMode::kEpisodes;
   StopReason stop_reason = StopReason::kEpisodes;

@@ -448,6 +448,22 @@ TEST(AbtSolverTest, ResetDiscardsTheTree) {
   EXPECT_EQ(again.stats.entries, first.stats.entries);
 }
 
+TEST(AbtSolverTest, ReusedEpisodesCountTowardsTheLimitWhenAsked) {
+  for (const bool include : {false, true}) {
+    TigerModel model;
+    SolverParams params = TigerParams(4000);
+    params.episodes_include_reused = include;
+    Solver<TigerModel> solver(model, params);
+    solver.Reset(5);
+    ASSERT_EQ(solver.Plan().stats.reused_episodes, 0);
+    ASSERT_TRUE(solver.Update(TigerModel::kListen, TigerModel::kLeft).stats.observation_in_tree);
+    const PlanResult plan = solver.Plan();
+    ASSERT_EQ(plan.status, PlanStatus::kOk);
+    EXPECT_GT(plan.stats.reused_episodes, 100) << include;
+    EXPECT_EQ(plan.stats.episodes, include ? 4000 - plan.stats.reused_episodes : 4000) << include;
+  }
+}
+
 // ---- Deadlines: the caller's clock for the whole planning call ----------------------------
 
 TEST(AbtSolverTest, PlanStopsAtTheCallersDeadline) {
