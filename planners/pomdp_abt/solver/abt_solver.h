@@ -167,6 +167,10 @@ class Solver {
                                 std::chrono::duration<double, std::milli>(params_.time_budget_ms)));
     }
     const bool timed = deadline != Clock::time_point::max();
+    // A timed search grows the pools near its end, where the tree is largest and a growth step
+    // (constructing and faulting in megabytes) overshoots the deadline; so the pools are grown
+    // here to the largest tree seen so far plus a quarter.
+    if (timed) ReserveAhead();
     const std::int64_t steps_before = model_steps_;
     stats.reused_episodes = RootVisits();
     int target = params_.episodes;
@@ -186,6 +190,11 @@ class Solver {
     }
     stats.episodes = episodes;
     stats.model_steps = model_steps_ - steps_before;
+    peak_states_ = std::max<std::size_t>(peak_states_, static_cast<std::size_t>(states_.live()));
+    peak_beliefs_ = std::max<std::size_t>(peak_beliefs_, static_cast<std::size_t>(beliefs_.live()));
+    peak_action_blocks_ =
+        std::max<std::size_t>(peak_action_blocks_, static_cast<std::size_t>(actions_.live()));
+    peak_chunks_ = std::max<std::size_t>(peak_chunks_, static_cast<std::size_t>(chunks_.live()));
 
     const int action = BestRootAction();
     const ActionValue value = RootActionValue(action);
@@ -661,6 +670,19 @@ class Solver {
     }
   }
 
+  void ReserveAhead() {
+    const auto ahead = [](std::size_t peak) { return peak + peak / 4; };
+    const auto reserve = [&](auto& pool, std::size_t want, const auto& prototype) {
+      if (pool.size() < want) pool.EnsureFree(want - static_cast<std::size_t>(pool.live()), prototype);
+    };
+    reserve(states_, ahead(peak_states_), prototype_state_);
+    reserve(beliefs_, ahead(peak_beliefs_), BeliefNode{});
+    SyncObservations();
+    actions_.Reserve(ahead(peak_action_blocks_));
+    chunks_.Reserve(ahead(peak_chunks_));
+    SyncChunks();
+  }
+
   // Episodes through the root so far: the sum of its action nodes' visits.
   int RootVisits() const {
     const BeliefNode& root = beliefs_[root_];
@@ -816,6 +838,11 @@ class Solver {
   std::vector<std::int32_t> free_stack_;    // scratch of FreeBelowExcept
   int live_action_nodes_ = 0;
   int live_entries_ = 0;
+  // The most slots the pools held live at the end of a search (ReserveAhead).
+  std::size_t peak_states_ = 0;
+  std::size_t peak_beliefs_ = 0;
+  std::size_t peak_action_blocks_ = 0;
+  std::size_t peak_chunks_ = 0;
   std::int64_t model_steps_ = 0;
   std::int64_t depletion_count_ = 0;
   UpdateStats last_update_;
