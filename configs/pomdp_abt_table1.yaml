@@ -73,4 +73,4 @@ planners:
       Q: {position_variance: 0, velocity_variance: 0}       # Table 1: 0
       R: {position_variance: 0.01, velocity_variance: 0.01, heading_variance: 0}
       lane_probability: {distance_exponent: 4, heading_gain: 3, min_probability: 0.001}
-      belief: {max_vehicles: 10, rebuild_ego_error_m: 3, update_share: 0.25}   # ours
+      belief: {max_vehicles: 10, rebuild_ego_error_m: 3, relevant_lanes_only: true, update_share: 0.25}   # ours

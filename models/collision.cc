@@ -14,21 +14,28 @@ struct SatSetup {
   double hla, hwa, hlb, hwb;  // half lengths / widths
 };
 
-inline SatSetup Setup(const OrientedBox& a, const OrientedBox& b) {
+inline SatSetup Setup(const Vec2& t, double ca, double sa, double cb, double sb, double la,
+                      double wa, double lb, double wb) {
   SatSetup s;
-  s.t = b.center - a.center;
-  s.ca = std::cos(a.heading);
-  s.sa = std::sin(a.heading);
-  s.cb = std::cos(b.heading);
-  s.sb = std::sin(b.heading);
+  s.t = t;
+  s.ca = ca;
+  s.sa = sa;
+  s.cb = cb;
+  s.sb = sb;
   s.abs_c = std::abs(s.ca * s.cb + s.sa * s.sb);  // u_a . u_b
   s.abs_s = std::abs(s.sa * s.cb - s.ca * s.sb);  // |u_a . n_b| = |n_a . u_b|
-  s.hla = 0.5 * a.length;
-  s.hwa = 0.5 * a.width;
-  s.hlb = 0.5 * b.length;
-  s.hwb = 0.5 * b.width;
+  s.hla = 0.5 * la;
+  s.hwa = 0.5 * wa;
+  s.hlb = 0.5 * lb;
+  s.hwb = 0.5 * wb;
   return s;
 }
+
+inline SatSetup Setup(const OrientedBox& a, const OrientedBox& b) {
+  return Setup(b.center - a.center, std::cos(a.heading), std::sin(a.heading), std::cos(b.heading),
+               std::sin(b.heading), a.length, a.width, b.length, b.width);
+}
+
 
 // Margins |t . axis| - (r_a + r_b) on the four edge normals u_a, n_a, u_b, n_b
 // (u = (cos, sin) along the length, n = (-sin, cos) across it).
@@ -45,6 +52,14 @@ inline double MarginNb(const SatSetup& s) {
   return std::abs(-s.t.x() * s.sb + s.t.y() * s.cb) - (s.hwb + s.hla * s.abs_s + s.hwa * s.abs_c);
 }
 
+// The SAT decision on a setup, after the bounding circles.
+inline bool Overlap(const SatSetup& s) {
+  if (MarginUa(s) > 0.0) return false;
+  if (MarginNa(s) > 0.0) return false;
+  if (MarginUb(s) > 0.0) return false;
+  return MarginNb(s) <= 0.0;
+}
+
 }  // namespace
 
 bool BoxesOverlap(const OrientedBox& a, const OrientedBox& b) {
@@ -53,11 +68,16 @@ bool BoxesOverlap(const OrientedBox& a, const OrientedBox& b) {
   const double circle_bound =
       0.5 * (a.length * a.length + a.width * a.width + b.length * b.length + b.width * b.width);
   if (t.squaredNorm() > circle_bound) return false;
-  const SatSetup s = Setup(a, b);
-  if (MarginUa(s) > 0.0) return false;
-  if (MarginNa(s) > 0.0) return false;
-  if (MarginUb(s) > 0.0) return false;
-  return MarginNb(s) <= 0.0;
+  return Overlap(Setup(a, b));
+}
+
+bool BoxesOverlap(const AxisBox& a, const AxisBox& b) {
+  const Vec2 t = b.center - a.center;
+  const double circle_bound =
+      0.5 * (a.length * a.length + a.width * a.width + b.length * b.length + b.width * b.width);
+  if (t.squaredNorm() > circle_bound) return false;
+  return Overlap(Setup(t, a.axis.x(), a.axis.y(), b.axis.x(), b.axis.y(), a.length, a.width,
+                       b.length, b.width));
 }
 
 double BoxSeparation(const OrientedBox& a, const OrientedBox& b) {

@@ -17,6 +17,16 @@ struct OrientedBox {
   double width = 0.0;          ///< full extent across the heading [m], >= 0
 };
 
+/// The same rectangle with its length axis as a unit vector (cos, sin of the heading): for hot
+/// loops that already hold the direction as a vector (a lane's heading), saving the atan2 and the
+/// sine and cosine that OrientedBox costs.
+struct AxisBox {
+  Vec2 center = Vec2::Zero();  ///< rectangle centre [m]
+  Vec2 axis = Vec2::UnitX();   ///< unit vector along the length [-]
+  double length = 0.0;         ///< [m], >= 0
+  double width = 0.0;          ///< [m], >= 0
+};
+
 /// The bounding rectangle of a vehicle of the given size at `pose`.
 inline OrientedBox BoxAt(const VehiclePose& pose, double length, double width) {
   return OrientedBox{pose.position, pose.heading, length, width};
@@ -26,6 +36,8 @@ inline OrientedBox BoxAt(const VehiclePose& pose, double length, double width) {
 /// boxes that only touch overlap. A bounding-circle pre-test rejects distant pairs without
 /// trigonometry.
 bool BoxesOverlap(const OrientedBox& a, const OrientedBox& b);
+/// BoxesOverlap for rectangles given by unit axes; equal to the OrientedBox test up to rounding.
+bool BoxesOverlap(const AxisBox& a, const AxisBox& b);
 
 /// Signed separating-axis margin [m]: max over the four edge normals n of
 /// |n . (c_b - c_a)| - (r_a(n) + r_b(n)). Positive: the boxes are separated and the value is a

@@ -19,7 +19,10 @@ namespace {
 constexpr double kHeuristicMinSpeed = 0.1;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-double HeadingAngle(const Vec2& heading) { return std::atan2(heading.y(), heading.x()); }
+// `heading` (a unit vector) turned counter-clockwise by the angle whose cos / sin are given.
+Vec2 Rotated(const Vec2& heading, double c, double s) {
+  return Vec2(c * heading.x() - s * heading.y(), s * heading.x() + c * heading.y());
+}
 
 }  // namespace
 
@@ -94,6 +97,10 @@ MergingModel::MergingModel(const Road& road, int target_lane, double dt, double 
   for (int lane = 0; lane < road.num_lanes(); ++lane) {
     lane_ends_[static_cast<std::size_t>(lane)] =
         road.attributes(lane).ends && lane != target_lane_ ? 1 : 0;
+  }
+  target_neighbours_.assign(static_cast<std::size_t>(road.num_lanes()), 0);
+  for (const NeighborInterval& interval : road.neighbors(target_lane_)) {
+    target_neighbours_[static_cast<std::size_t>(interval.neighbor)] = 1;
   }
 }
 
@@ -174,7 +181,8 @@ MergeMeasurement MergingModel::Measure(const merge::Observation& observation) co
   measurement.ego = ego;
   measurement.ego_dtheta = observation.ego.dtheta;
 
-  // The nearest max_vehicles measured vehicles, then in ascending track id order.
+  // The nearest max_vehicles measured vehicles (of the relevant lanes), then in ascending track
+  // id order.
   std::vector<std::size_t> selected(observation.others.size());
   std::iota(selected.begin(), selected.end(), std::size_t{0});
   const Vec2 ego_position = observation.ego.position;
@@ -184,22 +192,39 @@ MergeMeasurement MergingModel::Measure(const merge::Observation& observation) co
   });
   const std::size_t limit =
       std::min<std::size_t>(static_cast<std::size_t>(params_.belief.max_vehicles), kMaxVehicles);
-  if (selected.size() > limit) selected.resize(limit);
-  std::sort(selected.begin(), selected.end(), [&](std::size_t a, std::size_t b) {
-    return observation.others[a].track_id < observation.others[b].track_id;
-  });
-
-  measurement.num_vehicles = static_cast<int>(selected.size());
-  for (std::size_t k = 0; k < selected.size(); ++k) {
-    const VehicleMeasurement& m = observation.others[selected[k]];
-    MeasuredVehicle& vehicle = measurement.vehicles[k];
+  // Nearest first; with belief.relevant_lanes_only a vehicle none of whose lane hypotheses is
+  // the ego's lane, the target lane or a neighbour of the target lane is passed over (in the
+  // model it keeps its lane and follows a leader of its own lane, so it can neither lead nor
+  // follow nor meet the ego; a neighbour of the target lane stays in, as a vehicle that may cut
+  // in).
+  std::vector<MeasuredVehicle> kept;
+  kept.reserve(limit);
+  for (const std::size_t index : selected) {
+    if (kept.size() == limit) break;
+    const VehicleMeasurement& m = observation.others[index];
+    MeasuredVehicle vehicle;
     vehicle.track_id = m.track_id;
     vehicle.length = m.length;
     vehicle.width = m.width;
     vehicle.position = m.position;
     vehicle.velocity = m.velocity;
     LaneProbabilities(m.position, m.velocity, m.heading, &vehicle);
+    if (params_.belief.relevant_lanes_only) {
+      bool relevant = false;
+      for (int h = 0; h < vehicle.num_hypotheses; ++h) {
+        const int lane = vehicle.hypotheses[static_cast<std::size_t>(h)].lane;
+        relevant = relevant || lane == ego.lane || lane == target_lane_ ||
+                   target_neighbours_[static_cast<std::size_t>(lane)];
+      }
+      if (!relevant) continue;
+    }
+    kept.push_back(vehicle);
   }
+  std::sort(kept.begin(), kept.end(), [](const MeasuredVehicle& a, const MeasuredVehicle& b) {
+    return a.track_id < b.track_id;
+  });
+  measurement.num_vehicles = static_cast<int>(kept.size());
+  for (std::size_t k = 0; k < kept.size(); ++k) measurement.vehicles[k] = kept[k];
   return measurement;
 }
 
@@ -491,19 +516,18 @@ bool MergingModel::CollidesAt(const Ego& ego, double dtheta, const State& state)
   const Vec2 heading = lane.HeadingFast(ego.p);
   const Vec2 centre = lane.PositionFast(ego.p) + ego.d * Vec2(-heading.y(), heading.x());
   bool have_box = false;
-  OrientedBox ego_box;
+  AxisBox ego_box;
   for (int i = 0; i < num_vehicles_; ++i) {
     const auto k = static_cast<std::size_t>(i);
     const Lane& other_lane = road_->lane(state.lane[k]);
     const Vec2 other = other_lane.PositionFast(state.p[k]);
     if ((other - centre).squaredNorm() > circle_bound_[k]) continue;
     if (!have_box) {
-      ego_box =
-          OrientedBox{centre, HeadingAngle(heading) + dtheta, ego_box_length_, ego_box_width_};
+      ego_box = AxisBox{centre, Rotated(heading, std::cos(dtheta), std::sin(dtheta)),
+                        ego_box_length_, ego_box_width_};
       have_box = true;
     }
-    const OrientedBox box{other, HeadingAngle(other_lane.HeadingFast(state.p[k])), lengths_[k],
-                          widths_[k]};
+    const AxisBox box{other, other_lane.HeadingFast(state.p[k]), lengths_[k], widths_[k]};
     if (BoxesOverlap(ego_box, box)) return true;
   }
   return false;
@@ -522,6 +546,8 @@ bool MergingModel::CollidesDuring(const Ego& ego, const EgoMotion& motion, doubl
   std::array<Vec2, kMaxSubsteps> ego_centre;
   std::array<Vec2, kMaxSubsteps> ego_heading;
   bool ego_poses_ready = false;
+  bool have_rotation = false;  // cos / sin of dtheta, once per call, when a box test needs them
+  double cos_dtheta = 1.0, sin_dtheta = 0.0;
   const int cached = std::min(m, kMaxSubsteps);
   for (int i = 0; i < num_vehicles_; ++i) {
     const auto k = static_cast<std::size_t>(i);
@@ -561,10 +587,14 @@ bool MergingModel::CollidesDuring(const Ego& ego, const EgoMotion& motion, doubl
       const double q = state.p[k] + f * (next.p[k] - state.p[k]);
       const Vec2 other = other_lane.PositionFast(q);
       if ((other - centre).squaredNorm() > circle_bound_[k]) continue;
-      const OrientedBox ego_box{centre, HeadingAngle(heading) + dtheta, ego_box_length_,
-                                ego_box_width_};
-      const OrientedBox box{other, HeadingAngle(other_lane.HeadingFast(q)), lengths_[k],
-                            widths_[k]};
+      if (!have_rotation) {
+        cos_dtheta = std::cos(dtheta);
+        sin_dtheta = std::sin(dtheta);
+        have_rotation = true;
+      }
+      const AxisBox ego_box{centre, Rotated(heading, cos_dtheta, sin_dtheta), ego_box_length_,
+                            ego_box_width_};
+      const AxisBox box{other, other_lane.HeadingFast(q), lengths_[k], widths_[k]};
       if (BoxesOverlap(ego_box, box)) return true;
     }
   }

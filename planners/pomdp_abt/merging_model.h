@@ -385,6 +385,7 @@ class MergingModel {
   double sigma_q_p_ = 0.0, sigma_q_v_ = 0.0;
   double sigma_r_p_ = 0.0, sigma_r_v_ = 0.0;
   std::vector<char> lane_ends_;  // per lane: ends and is not the target lane
+  std::vector<char> target_neighbours_;  // per lane: a neighbour of the target lane
 
   // The vehicle set of the current belief.
   int num_vehicles_ = 0;

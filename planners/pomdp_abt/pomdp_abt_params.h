@@ -23,7 +23,8 @@
 //     Q: {position_variance: 0, velocity_variance: 0}
 //     R: {position_variance: 0.01, velocity_variance: 0.01, heading_variance: 0}
 //     lane_probability: {distance_exponent: 4, heading_gain: 3, min_probability: 0.001}
-//     belief: {max_vehicles: 10, rebuild_ego_error_m: 3, update_share: 0.25}
+//     belief: {max_vehicles: 10, rebuild_ego_error_m: 3, relevant_lanes_only: true,
+//              update_share: 0.25}
 
 #include <limits>
 #include <string>
@@ -288,7 +289,8 @@ struct PomdpAbtBeliefSettings {
   /// not in the paper, whose scenarios have at most 11 in range). 10, not 24: a model step costs
   /// about linearly in the vehicles, and on the suite's dev split (1 run) 24 / 16 / 12 / 10 / 8
   /// vehicles gave 35 / 35 / 36 / 39 / 33 % success with run p95 plan times of 42 / 33 / 29 /
-  /// 27 / 26 ms (median over runs) -- the vehicles beyond the nearest ten did not change the
+  /// 27 / 26 ms (median over runs; before relevant_lanes_only) -- the vehicles beyond the
+  /// nearest ten did not change the
   /// plans' quality, only their cost.
   int max_vehicles = 10;
   /// The tree is dropped and the belief rebuilt from the measurement when the ego's measured
@@ -300,10 +302,17 @@ struct PomdpAbtBeliefSettings {
   /// measurement, as when the attempts run out. At Table 1's settings (no time budget, 1 s
   /// period) the attempt cap, solver.replenish_attempts_per_particle, ends it long before.
   double update_share = 0.25;
+  /// Only vehicles with a lane hypothesis on the ego's lane, the target lane or a neighbour of
+  /// the target lane are modelled (not in the paper). In the paper's model another vehicle keeps
+  /// its lane and follows a leader of its own lane, so one two lanes beyond the target lane can
+  /// never lead, follow, cut in or meet the ego: modelling it costs model steps and, with
+  /// max_vehicles, takes a place from a relevant vehicle.
+  bool relevant_lanes_only = true;
   template <typename Archive>
   void Serialize(Archive* a) {
     a->Visit("max_vehicles", &max_vehicles, yaml::InRange{0.0, 24.0});
     a->Visit("rebuild_ego_error_m", &rebuild_ego_error, yaml::Positive());
+    a->Visit("relevant_lanes_only", &relevant_lanes_only);
     a->Visit("update_share", &update_share,
              yaml::Satisfies{[](double x) { return x > 0.0 && x <= 1.0; }, "a number in (0, 1]"});
   }

@@ -76,6 +76,26 @@ TEST(CollisionTest, SatAgreesWithFclOnRandomPairs) {
   RecordProperty("skipped", skipped);
 }
 
+// The unit-axis form (AxisBox, the POMDP model's hot loop) decides as the angle form.
+TEST(CollisionTest, AxisBoxesAgreeWithOrientedBoxes) {
+  std::mt19937_64 rng(77);
+  int overlaps = 0, disagreements = 0;
+  for (int i = 0; i < 100000; ++i) {
+    const OrientedBox a = RandomBox(rng, Vec2(100.0, -50.0), 3.0);
+    const OrientedBox b = RandomBox(rng, a.center, 8.0);
+    if (std::abs(BoxSeparation(a, b)) < kTouchTolerance) continue;
+    const AxisBox axis_a{a.center, Vec2(std::cos(a.heading), std::sin(a.heading)), a.length,
+                         a.width};
+    const AxisBox axis_b{b.center, Vec2(std::cos(b.heading), std::sin(b.heading)), b.length,
+                         b.width};
+    const bool oriented = BoxesOverlap(a, b);
+    if (oriented != BoxesOverlap(axis_a, axis_b)) ++disagreements;
+    overlaps += oriented ? 1 : 0;
+  }
+  EXPECT_EQ(disagreements, 0);
+  EXPECT_GT(overlaps, 20000);
+}
+
 // Pairs placed just inside / just outside contact (margins ~1e-6 m) still agree with FCL.
 TEST(CollisionTest, SatAgreesWithFclNearContact) {
   std::mt19937_64 rng(7);
