@@ -290,8 +290,7 @@ struct PomdpAbtBeliefSettings {
   /// about linearly in the vehicles, and on the suite's dev split (1 run) 24 / 16 / 12 / 10 / 8
   /// vehicles gave 35 / 35 / 36 / 39 / 33 % success with run p95 plan times of 42 / 33 / 29 /
   /// 27 / 26 ms (median over runs; before relevant_lanes_only) -- the vehicles beyond the
-  /// nearest ten did not change the
-  /// plans' quality, only their cost.
+  /// nearest ten did not change the plans' quality, only their cost.
   int max_vehicles = 10;
   /// The tree is dropped and the belief rebuilt from the measurement when the ego's measured
   /// position is farther than this from the model's one-step prediction of it [m] (the previous

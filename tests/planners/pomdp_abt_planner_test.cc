@@ -290,7 +290,8 @@ TEST(PomdpAbtPlannerTest, RootParallelTreesPoolTheirEpisodesAndAreReproducible) 
     world.others = {Vehicle(1, 10.0, 24.0), Vehicle(2, 90.0, 24.0)};
     std::vector<double> controls;
     for (int k = 0; k < 4; ++k) {
-      const PlanResult result = planner.Plan(world.Observe(), PlanningBudget{1000.0});
+      // A budget no sanitizer build reaches: the episode limit ends every search.
+      const PlanResult result = planner.Plan(world.Observe(), PlanningBudget{600000.0});
       EXPECT_NE(result.status, PlanStatus::kError) << result.message;
       EXPECT_EQ(Stat(result, "threads"), 2.0);
       EXPECT_EQ(Stat(result, "episodes"), 400.0);  // 2 x 200
