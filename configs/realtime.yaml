@@ -5,9 +5,9 @@
 #   /usr/bin/python3 scripts/realtime_curves.py results/realtime       # figures and tables
 #
 # Scenarios: 24 of the dev split's 176, three per regime (free, dense, trucks, congested) at
-# each of locations L13 and L14 (the first three in index order). One run per budget; about
-# 25 minutes on 2 cores (pomdp_abt alone spends 1.9 s of planning per simulated second summed
-# over the budgets). For all 176 dev scenarios, replace the eight entries with
+# each of locations L13 and L14 (the first three in index order). One run per budget; 7 minutes
+# on 2 cores (pomdp_abt alone spends 1.9 s of planning per simulated second summed over the
+# budgets). For all 176 dev scenarios, replace the eight entries with
 #   - {index: ../cache/suite/scenarios/index.csv, where: 'split == "dev"'}
 # (about 7 times as long).
 #
