@@ -61,6 +61,7 @@ void BM_PlanAtBudget(benchmark::State& state, const PlannerUnderTest& under_test
   context.road = &road;
   context.target_lane = 1;
   context.control_period = kPeriod;
+  context.budget_ms = budget_ms;
   std::vector<Observation> run;
   for (int k = 0; k < kCallsPerRun; ++k) {
     const double t = k * kPeriod;

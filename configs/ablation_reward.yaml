@@ -6,7 +6,7 @@
 #   build/experiments/run_experiment configs/ablation_reward.yaml            # results/ablation_reward/
 #   experiments/slurm/submit.sh configs/ablation_reward.yaml --out results/ablation_reward --shards 16
 #
-# 13 pomdp_abt variants x 3 scenarios x 30 runs (plus the human reference rows): about 50 minutes
+# 13 pomdp_abt variants x 3 scenarios x 30 runs (plus the human reference rows): about 4 minutes
 # on 2 cores; use --runs to try it smaller first.
 name: ablation_reward
 seed: 1

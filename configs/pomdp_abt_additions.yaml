@@ -7,7 +7,7 @@
 #
 #   build/experiments/run_experiment configs/pomdp_abt_additions.yaml      # results/pomdp_abt_additions/
 #
-# 7 variants x 3 scenarios x 30 runs: about 10 minutes on 2 cores.
+# 7 variants x 3 scenarios x 30 runs: about 2 minutes on 2 cores.
 name: pomdp_abt_additions
 seed: 1
 runs: 30

@@ -243,7 +243,7 @@ std::string ExecuteRun(const PlannedRun& planned, const LoadedScenario& scenario
     ScenarioContext context{scenario.spec().name,   &scenario.road(),
                             scenario.target_lane(), variant.control_period,
                             settings.limits,        scenario.ego_length(),
-                            scenario.ego_width()};
+                            scenario.ego_width(),   variant.budget_ms};
     planner->Reset(key.planner_seed, context);
     trace = RunClosedLoop(scenario, settings, MakeController(planner.get(), variant.budget_ms),
                           key.observation_seed);

@@ -77,6 +77,9 @@ struct ScenarioContext {
   VehicleLimits limits;
   double ego_length = 4.5;      ///< [m]
   double ego_width = 2.0;       ///< [m]
+  /// The budget each planning call of the run will get [ms] (0: not known). Lets a planner
+  /// size its memory at Reset, outside the timed calls.
+  double budget_ms = 0.0;
 };
 
 class Planner {

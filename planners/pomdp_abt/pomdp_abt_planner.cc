@@ -21,6 +21,11 @@ constexpr double kTimeTolerance = 1e-3;
 constexpr double kSearchReserveMs = 0.5;
 constexpr double kSearchReserveShare = 0.05;
 
+// Episodes per millisecond of search to size the pools for (time-only mode), and the most to
+// size them for (each a few hundred bytes in every pool).
+constexpr double kEpisodesPerMs = 350.0;
+constexpr double kMaxReservedEpisodes = 400000.0;
+
 enum RebuildReason { kNone = 0, kFirstCall = 1, kVehicleSet = 2, kDiscontinuity = 3, kEmpty = 4 };
 
 Vec2 EgoPosition(const Road& road, const EgoState& ego) {
@@ -41,6 +46,18 @@ void PomdpAbtPlanner::DoReset(std::uint64_t seed, const ScenarioContext& context
   context_ = context;
   seed_ = seed;
   const int threads = std::max(1, params_.solver.threads);
+  // Without an episode limit the budget ends the search: size the pools for the episodes the
+  // run's budget will take (kEpisodesPerMs, measured: 250-350 episodes per ms of search on the
+  // suite), so that the first call does not grow them while it searches.
+  abt::SolverParams solver_params = params_.Solver();
+  const double budget_ms = std::min(context.budget_ms > 0.0 ? context.budget_ms : 0.0,
+                                    OwnBudgetMs());
+  if (params_.solver.episodes == 0 && budget_ms > 0.0) {
+    const double expected =
+        std::clamp(kEpisodesPerMs * budget_ms / threads, 10000.0, kMaxReservedEpisodes);
+    // About 3 model steps (states) per episode (29,000 per 10,000 at Table 1).
+    solver_params.reserve_slots = params_.solver.particles + 3 * static_cast<int>(expected);
+  }
   workers_.clear();
   workers_.resize(static_cast<std::size_t>(threads));
   for (int k = 0; k < threads; ++k) {
@@ -50,7 +67,7 @@ void PomdpAbtPlanner::DoReset(std::uint64_t seed, const ScenarioContext& context
     worker.model = std::make_unique<MergingModel>(*context.road, context.target_lane,
                                                   context.control_period, context.ego_length,
                                                   context.ego_width, context.limits, params_);
-    worker.solver = std::make_unique<abt::Solver<MergingModel>>(*worker.model, params_.Solver());
+    worker.solver = std::make_unique<abt::Solver<MergingModel>>(*worker.model, solver_params);
     // Size the solver's pools here, outside the timed planning calls, on a placeholder belief
     // (no vehicles); the first call rebuilds the belief from its measurement.
     MergeMeasurement placeholder;

@@ -368,8 +368,14 @@ class Solver {
     model_.Step(prototype_state_, 0, prototype_rng, next, prototype_observation_);
     scratch_observation_ = prototype_observation_;
     discard_state_ = prototype_state_;
-    const std::size_t episodes =
-        static_cast<std::size_t>(params_.episodes > 0 ? params_.episodes : 10000);
+    // Without an episode limit, reserve_slots (n_par + 3 per expected episode, as the planner
+    // sets it from the run's budget) says how many episodes to expect; else 10,000.
+    const std::size_t expected_without_limit =
+        params_.reserve_slots > params_.num_particles
+            ? static_cast<std::size_t>(params_.reserve_slots - params_.num_particles) / 3
+            : 10000;
+    const std::size_t episodes = params_.episodes > 0 ? static_cast<std::size_t>(params_.episodes)
+                                                      : expected_without_limit;
     const std::size_t slots = params_.reserve_slots > 0
                                   ? static_cast<std::size_t>(params_.reserve_slots)
                                   : static_cast<std::size_t>(params_.num_particles) + 4 * episodes;

@@ -52,7 +52,9 @@ struct SolverParams {
   double replenish_attempts_per_particle = 10.0;
   EpisodeEnd episode_end = EpisodeEnd::kAfterNewAction;
   /// Pool slots (states, entries, belief nodes) created at Reset() so that the first planning
-  /// steps do not allocate while they run. 0 = num_particles + 4 * episodes.
+  /// steps do not allocate while they run. 0 = num_particles + 4 * episodes. Without an episode
+  /// limit it also says how many episodes a search is expected to run: (reserve_slots -
+  /// num_particles) / 3 (the action nodes are sized for those).
   int reserve_slots = 0;
 
   /// True if the parameters are usable; otherwise *error (if given) names the violated bound.
