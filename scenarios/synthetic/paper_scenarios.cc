@@ -33,8 +33,8 @@ std::vector<SyntheticScenario> PaperScenarios() {
            "synthetic; merging vehicle at ~18 m/s, three vehicles in the target lane, the human "
            "changes lane early (within ~4 s)"},
           {ScenarioKind::kDenseMerge, 94, "scenario2_dense_merge",
-           "synthetic; merging vehicle at ~22 m/s, dense target lane, the human merges after "
-           "~8 s"},
+           "synthetic; merging vehicle at ~22 m/s, dense target lane where no gap fits for 5 s "
+           "until a driver moves left; the human merges after ~8 s"},
           {ScenarioKind::kLetPass, 95, "scenario3_let_pass",
            "synthetic; merging vehicle at ~20.5 m/s keeps its speed, lets a ~26 m/s vehicle in "
            "the target lane pass and merges behind it after ~8 s"}};
@@ -83,6 +83,27 @@ bool SimulateAttempt(const SyntheticLocation& location, const SyntheticScenario&
     *why = fmt::format("merge crossing at {:.2f} s outside [{}, {}]", summary.merge_crossing_time,
                        design.crossing_min, design.crossing_max);
     return false;
+  }
+  if (design.no_gap_within_reach_for > 0.0) {
+    // The scenario's problem: for a while no gap near the merger fits it, by its own rule or
+    // by the literature's critical gaps.
+    const int frames = static_cast<int>(std::llround(design.no_gap_within_reach_for / dt));
+    for (int f = fa; f <= fa + frames; ++f) {
+      const Truth* m = at_frame(merger, f);
+      if (m == nullptr) break;
+      for (const LoggedGap& gap :
+           TargetLaneGaps(location, agents, merger.uid, f, Corridor::kRightMain)) {
+        if (gap.front <= -design.reach_m || gap.rear >= design.reach_m) continue;
+        for (const bool literature : {false, true}) {
+          if (GapFitsMerger(gap, merger.length, m->v, design.lc_duration, literature)) {
+            *why = fmt::format("a gap within {:.0f} m fits the merger at {:.2f} s ({})",
+                               design.reach_m, (f - fa) * dt,
+                               literature ? "critical gaps" : "its rule");
+            return false;
+          }
+        }
+      }
+    }
   }
   const int lc_end_frame =
       fa + static_cast<int>(std::llround((summary.lane_change_start_time +
@@ -158,6 +179,8 @@ bool SimulateAttempt(const SyntheticLocation& location, const SyntheticScenario&
     }
   }
   out->summary = summary;
+  out->merger_uid = merger.uid;
+  out->agents = std::move(agents);
   return true;
 }
 

@@ -81,6 +81,10 @@ struct GeneratedRecording {
   std::int64_t target_lanelet_id = 0;
   ScenarioSummary summary;
   std::vector<LaneChangeRecord> lane_changes;
+  /// The simulation's agents with their true states per written frame (Agent::log), for the
+  /// tests' checks of what the recording shows; the merger is agents[merger_uid].
+  std::vector<Agent> agents;
+  int merger_uid = -1;
 };
 
 /// One simulation of `spec` with the given generator; returns false (and *why) if the

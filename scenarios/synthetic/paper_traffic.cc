@@ -16,7 +16,6 @@ Design DesignFor(ScenarioKind kind) {
       d.merger_speed = 18.0;
       d.merger_accel = 0.5;
       d.merger_speed_cap = 25.0;
-      d.lc_earliest = 0.4;
       d.lc_duration = 4.2;
       d.crossing_min = 0.0;
       d.crossing_max = 4.0;
@@ -29,31 +28,36 @@ Design DesignFor(ScenarioKind kind) {
       d.max_target_vehicles = 3;
       break;
     case ScenarioKind::kDenseMerge:
+      // A dense platoon in the target lane (33 m between centres, 1.4 s at 23.5 m/s): no gap in
+      // it fits the merger, by its rule or by the literature's critical gaps. The follower
+      // alongside the merger's arrival (key 4) is a driver who readily moves left (MOBIL
+      // threshold 0.2 m/s^2, the merger ahead counting as its leader): the first acceptable gap
+      // is the one it leaves when it has gone, and the left lane's traffic decides when.
       d.merger_speed = 22.0;
       d.merger_accel = 0.3;
       d.merger_speed_cap = 24.5;
-      d.lc_earliest = 5.0;
-      d.lc_duration = 5.0;
-      d.crossing_min = 6.5;
-      d.crossing_max = 9.5;
+      d.lc_duration = 4.5;
+      d.crossing_min = 6.0;
+      d.crossing_max = 8.0;
       d.flow_left = 1300.0;
       d.flow_right = 800.0;
       d.left_speed = 31.0;
-      d.keys = {{Corridor::kRightMain, 150.0, 23.5, true, 23.5, 0.0, 3.0, false},
-                {Corridor::kRightMain, 110.0, 23.5, false, 0.0, 0.0, 1.6, true},
-                {Corridor::kRightMain, 68.0, 23.5, false, 0.0, 0.0, 1.6, true},
-                {Corridor::kRightMain, 20.5, 23.5, false, 0.0, 0.0, 1.6, true},
-                {Corridor::kRightMain, -34.5, 23.5, false, 0.0, 0.0, 1.6, true},
-                {Corridor::kRightMain, -75.0, 23.5, false, 0.0, 0.0, 1.6, true},
-                {Corridor::kRightMain, -115.0, 23.5, true, 0.0, 0.0, 3.0, true}};
+      d.keys = {{Corridor::kRightMain, 122.0, 23.5, true, 23.5, 0.0, 3.0, false},
+                {Corridor::kRightMain, 82.0, 23.5, false, 0.0, 0.0, 3.0, true},
+                {Corridor::kRightMain, 49.0, 23.5, false, 0.0, 0.0, 3.0, true},
+                {Corridor::kRightMain, 16.5, 23.5, false, 0.0, 0.0, 3.0, true},
+                {Corridor::kRightMain, -16.5, 23.5, false, 0.0, 0.0, 0.2, true},
+                {Corridor::kRightMain, -49.5, 23.5, false, 0.0, 0.0, 3.0, true},
+                {Corridor::kRightMain, -82.5, 23.5, false, 0.0, 0.0, 3.0, true},
+                {Corridor::kRightMain, -118.5, 23.5, true, 0.0, 0.0, 3.0, true}};
       d.min_target_vehicles = 5;
       d.max_target_vehicles = 100;
+      d.no_gap_within_reach_for = 5.0;
       break;
     case ScenarioKind::kLetPass:
       d.merger_speed = 20.5;
       d.merger_accel = 0.0;
       d.merger_speed_cap = 20.5;
-      d.lc_earliest = 3.0;
       d.lc_duration = 4.4;
       d.crossing_min = 6.0;
       d.crossing_max = 9.5;
@@ -68,6 +72,50 @@ Design DesignFor(ScenarioKind kind) {
       break;
   }
   return d;
+}
+
+bool PaperMergerAccepts(const GapView& gap, double v, double lc_duration) {
+  if (gap.has_lead() && (gap.lead_gap < 4.0 || gap.lead_gap + (gap.lead_v - v) * 0.5 * lc_duration <
+                                                   std::max(8.0, 0.4 * v))) {
+    return false;
+  }
+  if (gap.has_lag()) {
+    IdmParams generic;
+    generic.a_max = 1.2;
+    generic.a_min = -2.0;
+    generic.tau = 1.2;
+    generic.d_min = 2.0;
+    generic.v_des = 33.0;
+    generic.clip_desired_gap = true;
+    if (gap.lag_gap < std::max(8.0, 0.5 * gap.lag_v) ||
+        IdmAcceleration(gap.lag_v, v, gap.lag_gap, generic) < -2.0) {
+      return false;
+    }
+  }
+  return true;
+}
+
+bool GapFitsMerger(const LoggedGap& gap, double merger_length, double v, double lc_duration,
+                   bool literature) {
+  const double room = gap.front - gap.rear - merger_length;  // lead gap + lag gap
+  if (room < 0.0) return false;
+  if (literature) {
+    const double lead = std::isfinite(gap.front) ? kLiteratureCriticalLeadGap * v : 0.0;
+    const double lag = std::isfinite(gap.rear) ? kLiteratureCriticalLagGap * gap.lag_v : 0.0;
+    return room >= lead + lag;
+  }
+  if (!std::isfinite(room)) {
+    // An open end: the merger can take any lead (lag) gap it likes on that side.
+    GapView view;
+    if (std::isfinite(gap.front)) view.lead_gap = 1e3, view.lead_v = gap.lead_v;
+    if (std::isfinite(gap.rear)) view.lag_gap = 1e3, view.lag_v = gap.lag_v;
+    return PaperMergerAccepts(view, v, lc_duration);
+  }
+  for (double lead = 0.0; lead <= room; lead += 0.25) {
+    const GapView view{lead, gap.lead_v, room - lead, gap.lag_v};
+    if (PaperMergerAccepts(view, v, lc_duration)) return true;
+  }
+  return false;
 }
 
 double PaperTraffic::CarFollowing(const Agent& a, const Snapshot& snap) const {
@@ -230,16 +278,14 @@ bool PaperTraffic::MergerLogic(const Snapshot& snap, double t, std::string* why)
     arrival_frame_ = static_cast<int>(std::llround(t / dt_));
   }
   if (arrival_frame_ < 0 || merger_lc_started_) return true;
-  const double earliest = arrival_time_ + design_.lc_earliest;
-  // The indicator goes on 1.5 s before the earliest change; a merger letting a vehicle pass
-  // first signals only once that vehicle is ahead (it does not claim the gap in front of it).
+  // The merger signals from its arrival; one letting a vehicle pass first signals only once
+  // that vehicle is ahead (it does not claim the gap in front of it).
   bool passed = true;
   if (design_.passing_key >= 0) {
     const int uid = key_uid_[design_.passing_key];
     passed = uid >= 0 && agents_[uid].alive && agents_[uid].s > m.s;
   }
-  if (t >= earliest - 1.5 && passed) m.indicator = true;
-  if (t < earliest) return true;
+  if (passed) m.indicator = true;
   const int pos = snap.Pos(m.uid);
   if (pos < 0) return true;
   const double T = design_.lc_duration;
@@ -251,30 +297,9 @@ bool PaperTraffic::MergerLogic(const Snapshot& snap, double t, std::string* why)
         "at {:.1f} m/s, follower {} gap {:.1f} m at {:.1f} m/s, merger {:.1f} m/s)",
         lead.pos >= 0 ? snap.snaps[lead.pos].agent : -1, lead.gap, lead.v,
         follower.pos >= 0 ? snap.snaps[follower.pos].agent : -1, follower.gap, follower.v, m.v);
-    if (design_.passing_key >= 0) *why += fmt::format(" passing key uid {}", key_uid_[design_.passing_key]);
     return false;
   }
-  bool ok = true;
-  if (lead.pos >= 0) {
-    ok = ok && lead.gap >= 4.0 &&
-         lead.gap + (lead.v - m.v) * 0.5 * T >= std::max(8.0, 0.4 * m.v);
-  }
-  if (follower.pos >= 0) {
-    IdmParams generic;
-    generic.a_max = 1.2;
-    generic.a_min = -2.0;
-    generic.tau = 1.2;
-    generic.d_min = 2.0;
-    generic.v_des = 33.0;
-    generic.clip_desired_gap = true;
-    ok = ok && follower.gap >= std::max(8.0, 0.5 * follower.v) &&
-         IdmAcceleration(follower.v, m.v, follower.gap, generic) >= -2.0;
-  }
-  if (design_.passing_key >= 0) {
-    const int uid = key_uid_[design_.passing_key];
-    const int kp = uid >= 0 ? snap.Pos(uid) : -1;
-    ok = ok && kp >= 0 && lead.pos == kp;
-  }
+  const bool ok = PaperMergerAccepts(GapOf(lead, follower), m.v, T);
   if (!ok) return true;
   merger_lc_started_ = true;
   StartLaneChange(m, Corridor::kRightMain, T, t);

@@ -2,7 +2,9 @@
 // The paper scenarios' traffic (paper_scenarios.h): two-lane background flow of the traffic core,
 // "key" vehicles that the scenario's design places relative to the merger, and the scripted
 // human merger, which holds its ramp speed, accelerates as the design prescribes and changes
-// lanes at the first gap its gap-acceptance rule accepts after the design's earliest time.
+// lanes at the first gap its gap-acceptance rule (PaperMergerAccepts) accepts: it checks the gap
+// alongside at every step from the moment it reaches the acceleration lane, so it lets no
+// acceptable gap go by.
 
 #include <random>
 #include <string>
@@ -31,7 +33,6 @@ struct Design {
   double merger_speed = 18.0;
   double merger_accel = 0.5;      // after the acceleration lane starts [m/s^2]
   double merger_speed_cap = 25.0;
-  double lc_earliest = 0.4;       // after arrival [s]
   double lc_duration = 4.2;       // [s]
   double crossing_min = 0.0, crossing_max = 4.0;  // boundary crossing after arrival [s]
   double flow_left = 700.0, flow_right = 450.0;   // background [veh/h]
@@ -40,7 +41,31 @@ struct Design {
   std::vector<KeySpec> keys;
   int min_target_vehicles = 3, max_target_vehicles = 3;
   int passing_key = -1;           // index into keys of the vehicle that must pass first
+  // For this long after arrival [s], no gap within reach_m of the merger may fit it by the
+  // rule or by the literature's critical gaps (GapFitsMerger); 0: no such criterion.
+  double no_gap_within_reach_for = 0.0;
+  double reach_m = 40.0;
 };
+
+/// The scripted human's gap-acceptance rule, for the gap alongside (v: its speed [m/s],
+/// lc_duration: its lane change [s]). An absent side accepts.
+///   lead: g_lead >= 4 m and g_lead + (v_lead - v) T / 2 >= max(8 m, 0.4 s v): enough headway
+///         to the leader once half the change is done, at the present speeds;
+///   lag:  g_lag >= max(8 m, 0.5 s v_lag) and a generic IDM follower (a 1.2 m/s^2, b 2 m/s^2,
+///         T 1.2 s, s0 2 m, v0 33 m/s) behind the merger brakes by at most 2 m/s^2: a follower
+///         closing in fast rejects the gap.
+bool PaperMergerAccepts(const GapView& gap, double v, double lc_duration);
+
+/// Critical time gaps to the leader and to the follower of the order that lane-changing models
+/// estimate from freeway merges (e.g. Ahmed 1999, Toledo 2003: about 1 s each) [s].
+inline constexpr double kLiteratureCriticalLeadGap = 1.0;
+inline constexpr double kLiteratureCriticalLagGap = 1.0;
+
+/// Whether the merger (its length and speed) fits somewhere into `gap` by the rule
+/// (PaperMergerAccepts at some position inside it) or, with literature = true, by the
+/// literature's critical gaps.
+bool GapFitsMerger(const LoggedGap& gap, double merger_length, double v, double lc_duration,
+                   bool literature);
 
 /// The design of each paper scenario (the numbers the recordings were generated with).
 Design DesignFor(ScenarioKind kind);

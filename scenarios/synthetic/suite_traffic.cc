@@ -216,6 +216,34 @@ double SuiteTraffic::CarFollowing(const Agent& a, const Snapshot& snap, double t
   return acc;
 }
 
+bool SuiteTraffic::MayStartChange(double s, double v, double length, double lc_duration) const {
+  const LocationParams& lp = loc_.params();
+  // Creeping along the parallel part a driver waits for a better chance; standing at the
+  // lane's end it takes any acceptable gap. The car must stay inside the narrowing taper: the
+  // change starts before the taper is a tenth in and crosses the boundary before it is 40 % in
+  // (the lane is then still 2.25 m wide at 3.75 m). At low speed the lateral profile advances
+  // with the speed (TrafficCore::Integrate).
+  const double taper = lp.taper_end - lp.taper_start;
+  return !((v < 1.0 && Urgency(s) < 0.9) || s + 0.5 * length > lp.taper_start + 0.1 * taper ||
+           s + 0.5 * std::max(v, kLateralFullSpeed) * lc_duration > lp.taper_start + 0.4 * taper);
+}
+
+bool SuiteTraffic::AcceptsGap(const MergerTraits& traits, double u, double v, const GapView& gap,
+                              const IdmParams& own, const IdmParams& follower) {
+  const double shrink = 1.0 - 0.7 * u;
+  const double g_min = MinimumGap(traits, u);
+  if (gap.has_lead() &&
+      !(gap.lead_gap >= g_min &&
+        gap.lead_gap + (gap.lead_v - v) * 1.0 >= std::max(g_min, traits.t_lead * v * shrink) &&
+        IdmAcceleration(v, gap.lead_v, gap.lead_gap, own) >= -3.0)) {
+    return false;
+  }
+  return !gap.has_lag() ||
+         (gap.lag_gap >= g_min &&
+          gap.lag_gap + (v - gap.lag_v) * 1.0 >= std::max(g_min, traits.t_lag * gap.lag_v * shrink) &&
+          IdmAcceleration(gap.lag_v, v, gap.lag_gap, follower) >= -(1.5 + 1.5 * u));
+}
+
 void SuiteTraffic::MergerDecisions(const Snapshot& snap, double t) {
   const LocationParams& lp = loc_.params();
   for (Agent& a : agents_) {
@@ -224,36 +252,14 @@ void SuiteTraffic::MergerDecisions(const Snapshot& snap, double t) {
     a.indicator = true;
     const int pos = snap.Pos(a.uid);
     if (pos < 0) continue;
-    const MergerTraits& traits = traits_[a.uid];
     const double u = Urgency(a.s);
-    const double shrink = 1.0 - 0.7 * u;
-    const double g_min = MinimumGap(traits, u);
-    const double v = a.v;
-    // At low speed the lateral profile advances with the speed (TrafficCore::Integrate).
-    const double T = a.drv.lc_duration;
-    // Creeping along the parallel part a driver waits for a better chance; standing at the
-    // lane's end it takes any acceptable gap. The car must stay inside the narrowing taper: the
-    // change starts before the taper is a tenth in and crosses the boundary before it is 40 % in
-    // (the lane is then still 2.25 m wide at 3.75 m).
-    const double taper = lp.taper_end - lp.taper_start;
-    if ((v < 1.0 && u < 0.9) || a.s + 0.5 * a.length > lp.taper_start + 0.1 * taper ||
-        a.s + 0.5 * std::max(v, kLateralFullSpeed) * T > lp.taper_start + 0.4 * taper) {
-      continue;
-    }
+    if (!MayStartChange(a.s, a.v, a.length, a.drv.lc_duration)) continue;
     const Neighbour lead = Ahead(snap, pos, Bit(Corridor::kRightMain));
     const Neighbour lag = Behind(snap, pos, Bit(Corridor::kRightMain));
-    bool ok = true;
-    if (lead.pos >= 0) {
-      ok = lead.gap >= g_min &&
-           lead.gap + (lead.v - v) * 1.0 >= std::max(g_min, traits.t_lead * v * shrink) &&
-           IdmAcceleration(v, lead.v, lead.gap, a.drv.idm) >= -3.0;
-    }
-    if (ok && lag.pos >= 0) {
-      const Agent& f = agents_[snap.snaps[lag.pos].agent];
-      ok = lag.gap >= g_min &&
-           lag.gap + (v - lag.v) * 1.0 >= std::max(g_min, traits.t_lag * lag.v * shrink) &&
-           IdmAcceleration(lag.v, v, lag.gap, f.drv.idm) >= -(1.5 + 1.5 * u);
-    }
+    const IdmParams& follower =
+        lag.pos >= 0 ? agents_[snap.snaps[lag.pos].agent].drv.idm : a.drv.idm;
+    const bool ok = AcceptsGap(traits_[a.uid], u, a.v, GapOf(lead, lag), a.drv.idm, follower);
+    const double T = a.drv.lc_duration;
     if (!ok) continue;
     StartLaneChange(a, Corridor::kRightMain, T, t);
     MergerRecord& record = mergers_[merger_index_[a.uid]];

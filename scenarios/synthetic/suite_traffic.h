@@ -87,13 +87,23 @@ class SuiteTraffic : public TrafficCore {
 
   const std::vector<MergerRecord>& mergers() const { return mergers_; }
 
- private:
-  struct MergerTraits {
+ struct MergerTraits {
     double t_lead = 0.9, t_lag = 1.0, g_min = 3.0;
   };
+  /// The gap-acceptance rule of the header comment (lead, lag) for the gap alongside, at
+  /// urgency u and the merger's speed v; `own` and `follower` are the merger's and the
+  /// follower's IDM parameters. An absent side accepts.
+  static bool AcceptsGap(const MergerTraits& traits, double urgency, double v, const GapView& gap,
+                         const IdmParams& own, const IdmParams& follower);
+  /// The rule's room and speed conditions: whether a merger with its front at s + length / 2,
+  /// speed v and a change of lc_duration may start a change here at all.
+  bool MayStartChange(double s, double v, double length, double lc_duration) const;
+  double Urgency(double s) const;
+  const MergerTraits& traits(int uid) const { return traits_.at(uid); }
+
+ private:
   /// The station where a waiting merger's front stops (the end of the parallel part).
   double StopStation() const;
-  double Urgency(double s) const;
   /// g_min' of the gap-acceptance rule: the smallest bumper gap accepted at this urgency.
   static double MinimumGap(const MergerTraits& traits, double urgency);
   void Prefill();

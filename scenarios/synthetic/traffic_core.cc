@@ -319,8 +319,59 @@ void TrafficCore::LogFrame(int frame) {
     const bool visible = a.s >= from && a.s <= to;
     const Vec2 xy = loc_.ToGlobal(a.s, a.d);
     a.log.push_back({frame, xy.x(), xy.y(), a.s, a.d, a.v, a.lane, a.in_lc, a.lc_from, a.lc_to,
-                     visible});
+                     visible, Occupancy(a)});
   }
+}
+
+std::vector<LoggedGap> TargetLaneGaps(const SyntheticLocation& location,
+                                      const std::vector<Agent>& agents, int merger_uid,
+                                      int frame, Corridor target) {
+  auto at = [frame](const Agent& a) -> const Truth* {
+    if (a.log.empty() || frame < a.log.front().frame || frame > a.log.back().frame) return nullptr;
+    return &a.log[frame - a.log.front().frame];
+  };
+  const Agent& merger = agents.at(merger_uid);
+  const Truth* m = at(merger);
+  if (m == nullptr) return {};
+  const double g = 1.0 - location.ReferenceCurvature(m->s) * m->d;
+  struct Other {
+    double rel, half, v;
+    int uid;
+  };
+  std::vector<Other> others;
+  for (const Agent& a : agents) {
+    const Truth* tr = a.uid == merger_uid ? nullptr : at(a);
+    if (tr == nullptr || (tr->occ & Bit(target)) == 0 || std::abs(tr->s - m->s) > 400.0) continue;
+    // As TrafficCore::Ahead: the station difference scaled to the merger's offset, lengths not.
+    others.push_back({(tr->s - m->s) * g, 0.5 * a.length, tr->v, a.uid});
+  }
+  std::sort(others.begin(), others.end(),
+            [](const Other& x, const Other& y) { return x.rel < y.rel; });
+  std::vector<LoggedGap> gaps;
+  const double half = 0.5 * merger.length;
+  for (std::size_t i = 0; i <= others.size(); ++i) {
+    LoggedGap gap;
+    if (i > 0) {
+      const Other& behind = others[i - 1];
+      gap.rear = behind.rel + behind.half;
+      gap.lag_v = behind.v;
+      gap.lag_uid = behind.uid;
+    }
+    if (i < others.size()) {
+      const Other& ahead = others[i];
+      gap.front = ahead.rel - ahead.half;
+      gap.lead_v = ahead.v;
+      gap.lead_uid = ahead.uid;
+    }
+    gap.alongside =
+        (i == 0 || others[i - 1].rel <= 0.0) && (i == others.size() || others[i].rel > 0.0);
+    if (gap.alongside) {
+      if (gap.lead_uid >= 0) gap.view.lead_gap = gap.front - half, gap.view.lead_v = gap.lead_v;
+      if (gap.lag_uid >= 0) gap.view.lag_gap = -half - gap.rear, gap.view.lag_v = gap.lag_v;
+    }
+    gaps.push_back(gap);
+  }
+  return gaps;
 }
 
 }  // namespace merge::synthetic

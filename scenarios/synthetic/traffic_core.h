@@ -59,6 +59,7 @@ struct Truth {
   bool in_lc = false;
   Corridor lc_from = Corridor::kRightMain, lc_to = Corridor::kRightMain;
   bool visible = false;  ///< inside the recorded area (else logged only as smoothing margin)
+  unsigned occ = 0;      ///< corridors the box overlaps (TrafficCore::Occupancy), as decisions see it
 };
 
 struct Agent {
@@ -99,6 +100,39 @@ struct Neighbour {
   double gap = kInf;
   double v = 0.0;
 };
+
+/// A merger's view of one gap of the target lane: bumper gaps [m] and speeds [m/s] of the
+/// vehicle ahead (lead) and behind (lag); an absent side has gap kInf.
+struct GapView {
+  double lead_gap = kInf, lead_v = 0.0;
+  double lag_gap = kInf, lag_v = 0.0;
+  bool has_lead() const { return lead_gap < kInf; }
+  bool has_lag() const { return lag_gap < kInf; }
+};
+
+inline GapView GapOf(const Neighbour& lead, const Neighbour& lag) {
+  GapView g;
+  if (lead.pos >= 0) g.lead_gap = lead.gap, g.lead_v = lead.v;
+  if (lag.pos >= 0) g.lag_gap = lag.gap, g.lag_v = lag.v;
+  return g;
+}
+
+/// One gap of the target lane at a recorded frame, from the agents' logs (Truth::occ): between
+/// the rear of the vehicle ahead and the front of the vehicle behind. Stations relative to the
+/// merger's centre, scaled to the merger's lateral offset as TrafficCore's gaps are.
+struct LoggedGap {
+  double rear = -kInf, front = kInf;  ///< the follower's front, the leader's rear [m]
+  double lead_v = 0.0, lag_v = 0.0;   ///< [m/s] (0 where the side is open)
+  bool alongside = false;             ///< the merger's centre lies between the two centres
+  GapView view;                       ///< alongside: the merger's own bumper gaps
+  int lead_uid = -1, lag_uid = -1;    ///< the agents at its ends
+};
+
+/// The target lane's gaps near the merger (centres within 400 m, as TrafficCore looks) at
+/// `frame`, ordered from behind to ahead; empty if the merger is not logged then.
+std::vector<LoggedGap> TargetLaneGaps(const SyntheticLocation& location,
+                                      const std::vector<Agent>& agents, int merger_uid,
+                                      int frame, Corridor target);
 
 /// One lane change executed in the simulation (true lateral profile).
 struct LaneChangeRecord {

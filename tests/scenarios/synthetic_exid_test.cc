@@ -1,6 +1,7 @@
 // Tests of the synthetic ExiD generator (scenarios/synthetic/) and round trips of the
 // committed dataset data/exid_synthetic through the map, recording and scenario readers.
 #include "scenarios/synthetic/paper_scenarios.h"
+#include "scenarios/synthetic/paper_traffic.h"
 #include "scenarios/synthetic/sampling.h"
 
 #include <gtest/gtest.h>
@@ -18,6 +19,7 @@
 #include "scenarios/lanelet2_map.h"
 #include "scenarios/road_builder.h"
 #include "scenarios/scenario.h"
+#include "scenarios/simulator.h"
 
 namespace merge::synthetic {
 namespace {
@@ -37,11 +39,16 @@ const SyntheticScenario& Scenario(int index) {
   return scenarios.at(index);
 }
 
-// Scenario 1 generated once for the tests below that only read it.
-const GeneratedRecording& Scenario1() {
-  static const GeneratedRecording generated = GenerateRecording(Location(), Scenario(0));
-  return generated;
+// Each paper scenario generated once for the tests below that only read it.
+const GeneratedRecording& Generated(int index) {
+  static std::map<int, GeneratedRecording> generated;
+  auto it = generated.find(index);
+  if (it == generated.end()) {
+    it = generated.emplace(index, GenerateRecording(Location(), Scenario(index))).first;
+  }
+  return it->second;
 }
+const GeneratedRecording& Scenario1() { return Generated(0); }
 
 std::string ReadText(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
@@ -268,6 +275,65 @@ TEST(SyntheticGeneration, VelocitiesAndAccelerationsMatchPositionDifferences) {
 
 // ---- Round trips of the committed dataset ------------------------------------------------------
 
+const Truth& TruthAt(const Agent& agent, int frame) {
+  return agent.log.at(frame - agent.log.front().frame);
+}
+
+TEST(SyntheticGeneration, TheHumanTakesTheFirstGapItsRuleAccepts) {
+  // From its arrival on the acceleration lane to its lane change, the gap alongside (found here
+  // from the logged true states, not from the simulation's own neighbour search) fails the
+  // human's rule at every frame, and the gap it takes passes it.
+  for (int index = 0; index < 3; ++index) {
+    const GeneratedRecording& g = Generated(index);
+    const Design design = DesignFor(Scenario(index).kind);
+    const Agent& merger = g.agents.at(g.merger_uid);
+    const int lc_frame =
+        g.start_frame + static_cast<int>(std::llround(g.summary.lane_change_start_time * 25.0));
+    ASSERT_GE(lc_frame, g.start_frame) << Scenario(index).name;
+    for (int f = g.start_frame; f <= lc_frame; ++f) {
+      std::vector<LoggedGap> gaps =
+          TargetLaneGaps(Location(), g.agents, g.merger_uid, f, Corridor::kRightMain);
+      const auto alongside = std::find_if(gaps.begin(), gaps.end(),
+                                          [](const LoggedGap& gap) { return gap.alongside; });
+      ASSERT_NE(alongside, gaps.end());
+      const bool accepted =
+          PaperMergerAccepts(alongside->view, TruthAt(merger, f).v, design.lc_duration);
+      EXPECT_EQ(accepted, f == lc_frame)
+          << Scenario(index).name << " frame " << f << " (" << (f - g.start_frame) / 25.0
+          << " s after arrival): lead gap " << alongside->view.lead_gap << " m, lag gap "
+          << alongside->view.lag_gap << " m";
+    }
+  }
+}
+
+TEST(SyntheticGeneration, DenseMergeHasNoGapWithinReachForFiveSeconds) {
+  // Scenario 2 (the paper's dense merge): at ~22 m/s no gap within 40 m of the merger fits it
+  // for 5 s after its arrival, neither by its rule nor with 1 s to the leader and 1 s to the
+  // follower; the first acceptable one comes so that it crosses after 6-8 s.
+  const GeneratedRecording& g = Generated(1);
+  const Design design = DesignFor(ScenarioKind::kDenseMerge);
+  const Agent& merger = g.agents.at(g.merger_uid);
+  EXPECT_NEAR(g.summary.merger_speed_at_start, 22.0, 0.5);
+  EXPECT_GE(g.summary.merge_crossing_time, 6.0);
+  EXPECT_LE(g.summary.merge_crossing_time, 8.0);
+  EXPECT_GE(g.summary.lane_change_start_time, 5.0);
+  int gaps_checked = 0;
+  for (int f = g.start_frame; f <= g.start_frame + 5 * 25; ++f) {
+    const double v = TruthAt(merger, f).v;
+    for (const LoggedGap& gap :
+         TargetLaneGaps(Location(), g.agents, g.merger_uid, f, Corridor::kRightMain)) {
+      if (gap.front <= -40.0 || gap.rear >= 40.0) continue;
+      ++gaps_checked;
+      ASSERT_TRUE(std::isfinite(gap.front) && std::isfinite(gap.rear)) << "frame " << f;
+      const double room = gap.front - gap.rear - merger.length;
+      EXPECT_LT(room, 1.0 * v + 1.0 * gap.lag_v) << "frame " << f;
+      EXPECT_FALSE(GapFitsMerger(gap, merger.length, v, design.lc_duration, false))
+          << "frame " << f << ": room " << room << " m";
+    }
+  }
+  EXPECT_GT(gaps_checked, 2 * 5 * 25);
+}
+
 TEST(SyntheticDataset, CommittedRecordingsReadBackConsistently) {
   const Lanelet2Map map = LoadLanelet2Map(MapPathIn(kDatasetRoot, Location().params()).string(),
                                           Location().params().utm_origin);
@@ -319,6 +385,17 @@ TEST(SyntheticDataset, ScenarioEgoTracksStartOnTheAccelerationLane) {
   }
 }
 
+TEST(SyntheticDataset, TheOpenGapScenarioTwoStaysAvailable) {
+  // The scenario 2 of before issue 20, frozen with its recording; not in configs/paper.yaml.
+  const ScenarioSpec spec = LoadScenario(kScenarioDir / "scenario2_open_gap.yaml");
+  EXPECT_EQ(spec.name, "scenario2_open_gap");
+  EXPECT_EQ(spec.ego_track_id, 18);
+  const auto loaded = LoadedScenario::Load(spec);
+  EXPECT_NEAR(loaded->initial_ego_state().v, 22.1, 0.2);
+  EXPECT_EQ(ReadText(fs::path(MERGE_SOURCE_DIR) / "configs" / "paper.yaml").find("open_gap"),
+            std::string::npos);
+}
+
 TEST(SyntheticDataset, CommittedFilesAreWhatTheGeneratorWrites) {
   const fs::path tmp = fs::temp_directory_path() / "merge_synthetic_exid_test";
   fs::remove_all(tmp);
@@ -330,7 +407,7 @@ TEST(SyntheticDataset, CommittedFilesAreWhatTheGeneratorWrites) {
   for (int index = 0; index < 3; ++index) {
     const SyntheticScenario& spec = Scenario(index);
     const GeneratedRecording generated =
-        index == 0 ? Scenario1() : GenerateRecording(loc, spec);
+        Generated(index);
     WriteRecording(generated.recording, tmp / "data", spec.recording_id);
     const RecordingFiles fresh = RecordingFilesIn(tmp / "data", spec.recording_id);
     const RecordingFiles committed = RecordingFilesIn(kDatasetRoot / "data", spec.recording_id);

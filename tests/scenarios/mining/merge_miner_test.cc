@@ -42,8 +42,8 @@ TEST(MergeMinerShipped, FindsExactlyThePaperScenarios) {
     EXPECT_TRUE(result.skipped.empty());
     const MergeRecord& merge = result.merges[0];
     // The hand-picked choices of the first version of these files (ego track, target lane,
-    // start at the acceleration lane's beginning) ...
-    const std::map<int, std::pair<int, int>> hand_picked = {{1, {7, 426}}, {2, {18, 425}},
+    // start at the acceleration lane's beginning; scenario 2 as regenerated in issue 20) ...
+    const std::map<int, std::pair<int, int>> hand_picked = {{1, {7, 426}}, {2, {14, 427}},
                                                             {3, {11, 427}}};
     EXPECT_EQ(merge.ego_track_id, hand_picked.at(index).first);
     EXPECT_EQ(merge.start_frame, hand_picked.at(index).second);

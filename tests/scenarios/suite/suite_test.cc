@@ -7,10 +7,12 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <random>
 #include <set>
 #include <sstream>
 
@@ -19,6 +21,8 @@
 #include "scenarios/seeds.h"
 #include "scenarios/suite/suite.h"
 #include "scenarios/synthetic/location.h"
+#include "scenarios/synthetic/sampling.h"
+#include "scenarios/synthetic/suite_traffic.h"
 
 namespace merge::suite {
 namespace {
@@ -189,6 +193,60 @@ TEST(SuiteGenerationTest, OneRecordingIsWhatTheCommittedManifestSays) {
     EXPECT_EQ(actual, value) << path;
   }
   fs::remove_all(root);
+}
+
+TEST(SuiteGenerationTest, MergersTakeTheFirstGapTheirRuleAccepts) {
+  // One 60 s recording per regime: every human merger that changes lanes fails its rule on the
+  // gap alongside (found from the logged true states) at every frame it could have started,
+  // and passes it at the frame it starts.
+  using synthetic::Corridor;
+  std::set<int> regimes_done;
+  int mergers_checked = 0;
+  for (const SuiteRecording& spec : SuiteRecordings()) {
+    if (!regimes_done.insert(spec.regime).second) continue;
+    const synthetic::SyntheticLocation location(SuiteLocations()[spec.location].params);
+    const synthetic::TrafficRegime& regime = SuiteRegimes()[spec.regime];
+    synthetic::SuiteRecordingParams params;
+    params.recording_id = spec.recording_id;
+    params.duration = 60.0;
+    std::mt19937_64 rng = synthetic::AttemptGenerator(20261221, spec.recording_id, 0);
+    synthetic::SuiteTraffic traffic(location, regime, params, rng);
+    traffic.Run();
+    const std::vector<synthetic::Agent>& agents = traffic.agents();
+    const synthetic::LocationParams& lp = location.params();
+    for (const synthetic::MergerRecord& record : traffic.mergers()) {
+      if (record.lc_start_time < 0.0) continue;
+      const synthetic::Agent& m = agents.at(record.uid);
+      const int lc_frame = static_cast<int>(std::llround(record.lc_start_time * params.frame_rate));
+      int frames_checked = 0;
+      for (const synthetic::Truth& tr : m.log) {
+        if (tr.frame > lc_frame) break;
+        if (tr.lane != Corridor::kMerge || tr.in_lc || tr.s < lp.accel_start + 5.0 ||
+            !traffic.MayStartChange(tr.s, tr.v, m.length, m.drv.lc_duration)) {
+          EXPECT_NE(tr.frame, lc_frame) << "merger " << record.uid;
+          continue;
+        }
+        const std::vector<synthetic::LoggedGap> gaps =
+            synthetic::TargetLaneGaps(location, agents, record.uid, tr.frame, Corridor::kRightMain);
+        const auto alongside = std::find_if(gaps.begin(), gaps.end(),
+                                            [](const synthetic::LoggedGap& g) { return g.alongside; });
+        ASSERT_NE(alongside, gaps.end());
+        const IdmParams& follower =
+            alongside->lag_uid >= 0 ? agents.at(alongside->lag_uid).drv.idm : m.drv.idm;
+        const bool accepted = synthetic::SuiteTraffic::AcceptsGap(
+            traffic.traits(record.uid), traffic.Urgency(tr.s), tr.v, alongside->view, m.drv.idm,
+            follower);
+        EXPECT_EQ(accepted, tr.frame == lc_frame)
+            << regime.name << " merger " << record.uid << " frame " << tr.frame << ": lead gap "
+            << alongside->view.lead_gap << " m, lag gap " << alongside->view.lag_gap << " m";
+        ++frames_checked;
+      }
+      EXPECT_GT(frames_checked, 0) << "merger " << record.uid;
+      ++mergers_checked;
+    }
+  }
+  EXPECT_EQ(regimes_done.size(), SuiteRegimes().size());
+  EXPECT_GT(mergers_checked, 10);
 }
 
 TEST(SuiteGenerationTest, ManifestComparisonNamesEveryDifference) {
