@@ -1,5 +1,5 @@
 # What each of the POMDP planner's additions to the paper does (planners/pomdp_abt/pomdp_abt_params.h
-# gives the reasons): the default planner, the paper-literal planner with all four additions off,
+# gives the reasons): the default planner, the paper-literal planner with every addition off,
 # each addition switched off alone, and observation branching in the search (TAPIR's mapping of
 # observations onto tree edges within a radius, with subtree reuse), on the three shipped
 # scenarios with the paper's settings.
@@ -7,7 +7,7 @@
 #
 #   build/experiments/run_experiment configs/pomdp_abt_additions.yaml      # results/pomdp_abt_additions/
 #
-# 7 variants x 3 scenarios x 30 runs: about 2 minutes on 2 cores.
+# 9 variants x 3 scenarios x 30 runs: about 3 minutes on 2 cores.
 name: pomdp_abt_additions
 seed: 1
 runs: 30
@@ -29,13 +29,13 @@ scenarios:
   - scenarios/scenario2.yaml
   - scenarios/scenario3.yaml
 planners:
-  - name: pomdp_abt            # the defaults: Table 1 plus the four additions
+  - name: pomdp_abt            # the defaults: Table 1 plus the additions
     type: pomdp_abt
   - name: pomdp_abt_paper_literal   # every addition off: the paper's model as written
     type: pomdp_abt
     params:
-      actions: {keep_target_lane: false}
-      reward: {crash_substeps: 1, collision_margin_m: 0}
+      actions: {keep_target_lane: false, brake_mps2: 0}
+      reward: {crash_substeps: 1, collision_margin_m: 0, lane_end_stop: false}
       idm: {v_des_from_speed: false}
   - name: pomdp_abt_any_lane   # actions may leave the target lane again (the paper's action set)
     type: pomdp_abt
@@ -53,6 +53,14 @@ planners:
     type: pomdp_abt
     params:
       idm: {v_des_from_speed: false}
+  - name: pomdp_abt_no_brake_action   # the paper's 35 actions: braking at most -1 m/s^2
+    type: pomdp_abt
+    params:
+      actions: {brake_mps2: 0}
+  - name: pomdp_abt_no_lane_end_stop   # the paper's heuristic: no look-ahead to the lane's end
+    type: pomdp_abt
+    params:
+      reward: {lane_end_stop: false}
   - name: pomdp_abt_observation_branching   # search tree branches on observations within 2 m
     type: pomdp_abt
     params:

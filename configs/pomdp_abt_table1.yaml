@@ -46,6 +46,7 @@ planners:
         a_mps2: [-1, -0.5, 0, 0.5, 1]
         dtheta_deg: [-2, -1, -0.5, 0, 0.5, 1, 2]
         keep_target_lane: true     # ours: no lane change out of the target lane once in it
+        brake_mps2: -4             # ours: one more action, -4 m/s^2 straight ahead (paper: none, 0)
       reward:
         R_crash: 1000000
         R_acc: 100
@@ -60,6 +61,7 @@ planners:
         min_time_left_s: 0.1       # ours: floor of t_left in r_change
         crash_substeps: 5          # ours: collision tested 5 times per step (paper: 1)
         collision_margin_m: 0.3    # ours: the ego's rectangle enlarged by 0.3 m (paper: 0)
+        lane_end_stop: true        # ours: h counts r_crash when the ego cannot stop before the lane's end
       idm:
         a_max_mps2: 1
         a_min_mps2: -1

@@ -136,6 +136,7 @@ struct ConfigFields {
     a->Visit("observation_noise", &noise);
     a->Visit("vehicle_limits", &limits);
     a->Visit("write_traces", &config->write_traces);
+    a->Visit("lane_end_guard", &config->simulation.lane_end_guard);
     a->Visit("traffic", &config->simulation.traffic);
     a->Visit("reference", &config->reference);
     a->Visit("scenarios", &scenarios, yaml::Required(), yaml::NonEmpty());
@@ -806,6 +807,7 @@ void EmitSettings(YAML::Emitter& out, const SimulationSettings& s) {
       << YAML::Key << "a_max_mps2" << YAML::Value << yaml::FormatDouble(s.limits.a_max)
       << YAML::Key << "dtheta_max_deg" << YAML::Value << yaml::FormatDegrees(s.limits.dtheta_max)
       << YAML::EndMap;
+  out << YAML::Key << "lane_end_guard" << YAML::Value << s.lane_end_guard;
   out << YAML::Key << "traffic" << YAML::Value << YAML::Load(yaml::SaveYamlString(s.traffic));
 }
 

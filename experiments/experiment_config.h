@@ -13,6 +13,8 @@
 //   observation_noise: {position_variance: 0.01, velocity_variance: 0.01, heading_variance: 0}
 //   vehicle_limits: {a_min_mps2: -4, a_max_mps2: 2, dtheta_max_deg: 5}
 //   write_traces: true
+//   lane_end_guard: true        # the simulator's last-resort lane-end check (default true;
+//                               # scenarios/lane_end_guard.h), counted in safety_overrides
 //   traffic: {mode: replay}     # or reactive / hybrid: TrafficSettings (scenarios/traffic_model.h)
 //   reference: human            # compare.md's reference (default: the first planner)
 //   tables:                     # optional: the paper tables (experiments/paper_tables.h)

@@ -57,16 +57,16 @@ void WritePlanTrace(const SimulationTrace& trace, const std::filesystem::path& f
     }
   }
   std::ofstream out(file);
-  out << "t,plan_ms,budget_ms,status,clamped,requested_a,requested_dtheta";
+  out << "t,plan_ms,budget_ms,status,clamped,safety_override,requested_a,requested_dtheta";
   for (const std::string& key : keys) out << ',' << CsvField(key);
   out << '\n';
   for (const PlanCall& call : trace.plan_calls) {
     const char* status = call.status == PlanCallStatus::kOk        ? "ok"
                          : call.status == PlanCallStatus::kTimeout ? "timeout"
                                                                    : "error";
-    out << fmt::format("{:.3f},{:.4f},{:.4f},{},{},{:.5f},{:.6f}", call.t, call.plan_ms,
-                       call.budget_ms, status, call.clamped ? 1 : 0, call.requested_a,
-                       call.requested_dtheta);
+    out << fmt::format("{:.3f},{:.4f},{:.4f},{},{},{},{:.5f},{:.6f}", call.t, call.plan_ms,
+                       call.budget_ms, status, call.clamped ? 1 : 0,
+                       call.safety_override ? 1 : 0, call.requested_a, call.requested_dtheta);
     for (const std::string& key : keys) {
       const auto it = call.stats.find(key);
       out << ',' << (it == call.stats.end() ? std::string() : Num(it->second));

@@ -72,6 +72,7 @@ const std::vector<DisplayColumn>& DisplayColumns() {
       {"min_ttc_s", "min TTC [s]", "Min TTC [s]", Better::kHigher, 2},
       {"max_abs_jerk_mps3", "max jerk [m/s³]", "Max jerk [m/s$^3$]", Better::kLower, 2},
       {"speed_rms_error_mps", "speed RMS error [m/s]", "Speed RMS err. [m/s]", Better::kLower, 2},
+      {"safety_overrides", "overrides", "Overrides", Better::kLower, 2},
       {"plan_ms_p95", "plan p95 [ms]", "Plan p95 [ms]", Better::kLower, 2},
   };
   return kColumns;
@@ -88,6 +89,7 @@ const std::vector<DisplayColumn>& GroupDisplayColumns() {
       {"merge_time_s", "merge time [s]", "Merge time [s]", Better::kLower, 2},
       {"min_ttc_s", "min TTC [s]", "Min TTC [s]", Better::kHigher, 2},
       {"comfortable", "comfortable", "Comfortable", Better::kHigher, 0},
+      {"safety_overrides", "overrides", "Overrides", Better::kLower, 2},
   };
   return kColumns;
 }

@@ -70,6 +70,7 @@ void VisitColumns(Metrics& m, Visitor&& visit) {
   visit("steps", m.steps, false);
   visit("sim_steps", m.sim_steps, false);
   visit("clamped_controls", m.clamped_controls, false);
+  visit("safety_overrides", m.safety_overrides, false);
   visit("plan_errors", m.plan_errors, false);
   // Wall-clock dependent.
   visit("plan_timeouts", m.plan_timeouts, true);
@@ -463,6 +464,7 @@ RunMetrics ComputeRunMetrics(const SimulationTrace& trace, const MetricsSettings
   for (const PlanCall& call : trace.plan_calls) {
     plan_ms.push_back(call.plan_ms);
     if (call.clamped) ++m.clamped_controls;
+    if (call.safety_override) ++m.safety_overrides;
     if (call.status == PlanCallStatus::kError) ++m.plan_errors;
     if (call.status == PlanCallStatus::kTimeout) ++m.plan_timeouts;
     if (call.deadline_miss) ++m.deadline_misses;

@@ -195,6 +195,9 @@ struct RunMetrics {
   int steps = 0;               ///< planning calls (plan_calls.size())
   int sim_steps = 0;           ///< simulation steps (ego.size() - 1)
   int clamped_controls = 0;    ///< calls whose control was clamped
+  /// Calls whose acceleration the simulator's lane-end check replaced by braking
+  /// (scenarios/lane_end_guard.h): the planner would have run off the end of its lane.
+  int safety_overrides = 0;
   int plan_errors = 0;         ///< calls with status kError
   int plan_timeouts = 0;       ///< calls with status kTimeout (wall-clock: a timing column)
   int deadline_misses = 0;     ///< calls with deadline_miss (wall-clock: a timing column)

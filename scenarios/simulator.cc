@@ -179,13 +179,6 @@ std::shared_ptr<LoadedScenario> LoadedScenarioBuilder::Build(const ScenarioSpec&
   return scenario;
 }
 
-bool LaneEndsAtMapEdge(const Road& road, int lane) {
-  // A taper ends at (nearly) zero width; a lane cut by the map's edge at its full width.
-  constexpr double kFullWidth = 2.5;  // [m]
-  const Lane& l = road.lane(lane);
-  return road.attributes(lane).ends && l.Width(l.length()) >= kFullWidth;
-}
-
 std::shared_ptr<const LoadedScenario> LoadedScenario::Load(const ScenarioSpec& spec) {
   return LoadedScenarioBuilder::Build(spec, nullptr);
 }
@@ -284,6 +277,10 @@ SimulationTrace RunClosedLoop(const LoadedScenario& scenario, const SimulationSe
   check_traffic(0.0);
 
   const int steps_per_call = std::max(1, static_cast<int>(std::lround(settings.control_period / dt)));
+  std::vector<double> stop_station(road.num_lanes());
+  for (int lane = 0; lane < road.num_lanes(); ++lane) {
+    stop_station[lane] = LaneStopStation(road, lane, width, settings.lane_end_guard_params);
+  }
   std::normal_distribution<double> normal(0.0, 1.0);
   const double sigma_position = std::sqrt(settings.noise.position_variance);
   const double sigma_velocity = std::sqrt(settings.noise.velocity_variance);
@@ -343,6 +340,15 @@ SimulationTrace RunClosedLoop(const LoadedScenario& scenario, const SimulationSe
       hold.a = Clamp(requested.a, settings.limits.a_min, settings.limits.a_max);
       hold.dtheta = Clamp(requested.dtheta, -settings.limits.dtheta_max, settings.limits.dtheta_max);
       record.clamped = hold.a != requested.a || hold.dtheta != requested.dtheta;
+      if (settings.lane_end_guard) {
+        const double guarded =
+            GuardedAcceleration(road, ego, hold, steps_per_call * dt, stop_station[ego.lane],
+                                length, settings.limits, settings.lane_end_guard_params);
+        if (guarded < hold.a) {
+          hold.a = guarded;
+          record.safety_override = true;
+        }
+      }
       record.requested_a = requested.a;
       record.requested_dtheta = requested.dtheta;
       trace.plan_calls.push_back(record);

@@ -15,6 +15,7 @@
 
 #include "models/road.h"
 #include "scenarios/exid_recording.h"
+#include "scenarios/lane_end_guard.h"
 #include "scenarios/observation.h"
 #include "scenarios/scenario.h"
 #include "scenarios/trace.h"
@@ -43,6 +44,11 @@ struct SimulationSettings {
   /// End the run at the first collision / when the ego leaves the road (issue 3: yes).
   bool stop_at_collision = true;
   bool stop_off_road = true;
+  /// The last-resort check of scenarios/lane_end_guard.h: a control that cannot stop before the
+  /// end of a lane the ego is not leaving is replaced by the braking that can
+  /// (PlanCall::safety_override). Off: the control is held as returned (and clamped).
+  bool lane_end_guard = true;
+  LaneEndGuardParams lane_end_guard_params;
   /// The other vehicles: replay (default), reactive or hybrid (scenarios/traffic_model.h). A
   /// scenario's `traffic` mapping (ScenarioSpec::traffic) is applied on top of this.
   TrafficSettings traffic;
@@ -54,11 +60,6 @@ struct SimulationSettings {
   /// samples then carry only their time (lane -1, SimulationTrace::ego_present false).
   bool ego_absent = false;
 };
-
-/// Whether `lane` ends at the edge of the map at full width (at least 2.5 m wide at its end, as a
-/// main lane cut by the recorded area is), rather than in a taper. Driving past such an end ends a
-/// run as TerminationReason::kLeftMap, not as off-road.
-bool LaneEndsAtMapEdge(const Road& road, int lane);
 
 /// The recordings that scenarios are built from, read once while consecutive scenarios use the
 /// same one (a suite's scenarios come in recording order; a recording of a dense location is

@@ -54,6 +54,8 @@ struct PlanCall {
   PlanCallStatus status = PlanCallStatus::kOk;
   bool deadline_miss = false; ///< plan_ms > budget_ms
   bool clamped = false;       ///< the returned control was outside the vehicle limits
+  /// The simulator's lane-end check replaced the acceleration (scenarios/lane_end_guard.h).
+  bool safety_override = false;
   double requested_a = 0.0, requested_dtheta = 0.0;  ///< as returned by the planner
   std::map<std::string, double> stats;  ///< planner diagnostics (tree size, episodes, ...)
   std::string message;                  ///< error text for kError

@@ -9,6 +9,11 @@ the median merge time is taken over them) is within +-0.25 m/s^2, and in every r
 behind the faster vehicle that passes it (merged_behind_passing_vehicle). How many single runs
 are outside +-0.25 m/s^2 is printed too.
 
+Where runs.csv has the `human` row (the recorded merging vehicle), each scenario's line also gives
+the human's median merge time and whether the planner took the human's gap (the same
+merge_leader_track_id / merge_follower_track_id in most runs). The paper says its planner merges
+close to the human in scenario 2 ("within approximately 8 s"); this is reported, not a criterion.
+
 Usage: scripts/check_paper_results.py [results/paper/runs.csv] [--planner pomdp_abt]
 Prints one line per scenario and exits non-zero if any criterion fails.
 """
@@ -35,7 +40,9 @@ def main() -> int:
 
     try:
         with open(args.runs_csv, newline="") as f:
-            rows = [r for r in csv.DictReader(f) if r["variant"] == args.planner]
+            all_rows = list(csv.DictReader(f))
+            rows = [r for r in all_rows if r["variant"] == args.planner]
+            human_rows = [r for r in all_rows if r["variant"] == "human"]
     except OSError as e:
         print(f"check_paper_results: cannot read {args.runs_csv}: {e.strerror}", file=sys.stderr)
         return 2
@@ -62,6 +69,19 @@ def main() -> int:
             failures.append(f"{scenario}: {collisions} runs with a collision")
         if not median <= limit:
             failures.append(f"{scenario}: median merge time {median:.2f} s > {limit} s")
+        human = [r for r in human_rows if r["scenario"] == scenario]
+        human_times = [float(r["merge_time_s"]) for r in human]
+        human_times = [t for t in human_times if not math.isnan(t)]
+        if human_times:
+            def usual_gap(rs):
+                gaps = [(r["merge_leader_track_id"], r["merge_follower_track_id"]) for r in rs]
+                return max(set(gaps), key=gaps.count)
+            same = sum((r["merge_leader_track_id"], r["merge_follower_track_id"]) ==
+                       usual_gap(human) for r in runs)
+            line += (f"; human {statistics.median(human_times):.2f} s, planner "
+                     f"{median - statistics.median(human_times):+.2f} s; the human's gap "
+                     f"(leader {usual_gap(human)[0]}, follower {usual_gap(human)[1]}) in "
+                     f"{same}/{len(runs)} runs")
         if scenario == LET_PASS_SCENARIO:
             accels = [float(r["mean_accel_before_merge_mps2"]) for r in runs]
             outside = sum(not abs(a) <= MEAN_ACCEL_LIMIT_MPS2 for a in accels)

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "models/collision.h"
+#include "scenarios/lane_end_guard.h"
 
 static_assert(merge::kMaxVehicles == 24,
               "PomdpAbtBeliefSettings::max_vehicles is bounded by kMaxVehicles");
@@ -78,6 +79,14 @@ MergingModel::MergingModel(const Road& road, int target_lane, double dt, double 
       actions_.push_back(action);
     }
   }
+  for (const Action& action : actions_) regular_braking_ = std::max(regular_braking_, -action.a);
+  if (params_.actions.brake < 0.0) {
+    Action brake;
+    brake.a = std::max(params_.actions.brake, limits.a_min);
+    brake_action_ = static_cast<int>(actions_.size());
+    actions_.push_back(brake);
+  }
+  for (const Action& action : actions_) max_braking_ = std::max(max_braking_, -action.a);
   if (!(sin_dtheta_max_ > 0.0)) {
     throw std::invalid_argument(
         "MergingModel: the action set needs a non-zero heading offset within the vehicle "
@@ -94,9 +103,13 @@ MergingModel::MergingModel(const Road& road, int target_lane, double dt, double 
   sigma_r_p_ = std::sqrt(params_.r.position_variance);
   sigma_r_v_ = std::sqrt(params_.r.velocity_variance);
   lane_ends_.resize(static_cast<std::size_t>(road.num_lanes()));
+  stop_limit_.assign(static_cast<std::size_t>(road.num_lanes()),
+                     std::numeric_limits<double>::infinity());
   for (int lane = 0; lane < road.num_lanes(); ++lane) {
-    lane_ends_[static_cast<std::size_t>(lane)] =
-        road.attributes(lane).ends && lane != target_lane_ ? 1 : 0;
+    const auto k = static_cast<std::size_t>(lane);
+    lane_ends_[k] = road.attributes(lane).ends && lane != target_lane_ ? 1 : 0;
+    // Where the ego's centre must stop in a lane that ends: its front before the stop point.
+    if (lane_ends_[k]) stop_limit_[k] = LaneStopStation(road, lane, ego_width_) - 0.5 * ego_length_;
   }
   target_neighbours_.assign(static_cast<std::size_t>(road.num_lanes()), 0);
   for (const NeighborInterval& interval : road.neighbors(target_lane_)) {
@@ -511,6 +524,13 @@ bool MergingModel::OutOfBounds(const Ego& ego, double dtheta) const {
   return lane_ends_[static_cast<std::size_t>(ego.lane)] && ego.p >= lane.length() - 1e-6;
 }
 
+bool MergingModel::CannotStop(const Ego& ego, double braking) const {
+  const double limit = stop_limit_[static_cast<std::size_t>(ego.lane)];
+  if (!std::isfinite(limit)) return false;
+  if (braking <= 0.0) return ego.p > limit;
+  return ego.p + ego.v * ego.v / (2.0 * braking) > limit;
+}
+
 bool MergingModel::CollidesAt(const Ego& ego, double dtheta, const State& state) const {
   const Lane& lane = road_->lane(ego.lane);
   const Vec2 heading = lane.HeadingFast(ego.p);
@@ -638,7 +658,9 @@ double MergingModel::HeuristicOf(const Ego& ego, const State& state) const {
   const double d_des = DesiredLaneOffsetOf(ego);
   const double v = std::max(ego.v, kHeuristicMinSpeed);
   double h = -params_.reward.R_h * std::abs(d_des / (v * sin_dtheta_max_));
-  if (CrashedOf(ego, state, ego.dtheta)) h -= params_.reward.R_crash;
+  if (CrashedOf(ego, state, ego.dtheta) || (params_.reward.lane_end_stop && CannotStop(ego, max_braking_))) {
+    h -= params_.reward.R_crash;
+  }
   return h;
 }
 
@@ -724,6 +746,11 @@ bool MergingModel::StaysInTargetLane(const Ego& ego, const Action& action) const
 }
 
 bool MergingModel::IsActionAllowed(const State& state, int action) {
+  if (action == brake_action_) {
+    // An emergency action: only where the set's regular braking no longer stops the ego
+    // before the end of its lane (elsewhere the paper's 35 actions, unchanged).
+    return CannotStop(StartEgo(state), regular_braking_);
+  }
   if (!params_.actions.keep_target_lane) return true;
   const Ego ego = StartEgo(state);
   if (ego.lane != target_lane_) return true;

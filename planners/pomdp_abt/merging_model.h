@@ -105,7 +105,11 @@
 // episode is valued by the heuristic, which is why the paper's h contains r_crash:
 //     h(s) = -R_h |d_des / (v_0 sin(Dtheta_max))| + r_crash(s),
 // Dtheta_max the largest |Dtheta| of the action set, v_0 floored at 0.1 m/s, r_crash with the
-// state's held Dtheta. No state is terminal.
+// state's held Dtheta. No state is terminal. Not in the paper (issue 22, reward.lane_end_stop):
+// h also counts -R_crash when the ego, in a lane that ends, cannot stop before the lane's stop
+// point (scenarios/lane_end_guard.h) braking at the action set's strongest deceleration; and the
+// action set has one braking action more (actions.brake_mps2, -4 m/s^2 straight ahead), legal
+// only where the paper's strongest braking (-1 m/s^2) no longer stops the ego there.
 //
 // Lane probabilities (Observation Model): for a measured vehicle at position p with heading theta,
 // for each lane mu with e = epsilon_mu(p): D = |p - phi_mu(e)|, f1 = exp(-(D / w)^4),
@@ -352,6 +356,9 @@ class MergingModel {
   };
   double RewardOf(const Ego& ego, const Action& action, bool crashed) const;
   bool OutOfBounds(const Ego& ego, double dtheta) const;
+  /// In a lane that ends (not the target lane), the ego cannot stop before its stop point
+  /// braking at `braking` [m/s^2] (reward.lane_end_stop, the brake action's legality).
+  bool CannotStop(const Ego& ego, double braking) const;
   bool CollidesAt(const Ego& ego, double dtheta, const State& state) const;
   bool CollidesDuring(const Ego& ego, const EgoMotion& motion, double dtheta, const State& state,
                       const State& next, const Vec2* next_positions) const;
@@ -385,6 +392,10 @@ class MergingModel {
   double sigma_q_p_ = 0.0, sigma_q_v_ = 0.0;
   double sigma_r_p_ = 0.0, sigma_r_v_ = 0.0;
   std::vector<char> lane_ends_;  // per lane: ends and is not the target lane
+  std::vector<double> stop_limit_;  // per lane: where the ego's centre must stop (+inf: nowhere)
+  double max_braking_ = 0.0;        // the action set's strongest deceleration (> 0) [m/s^2]
+  double regular_braking_ = 0.0;    // the same without the brake action
+  int brake_action_ = -1;           // index of actions.brake_mps2's action, -1: none
   std::vector<char> target_neighbours_;  // per lane: a neighbour of the target lane
 
   // The vehicle set of the current belief.

@@ -124,10 +124,20 @@ struct PomdpAbtActionSettings {
   /// followers there to brake for it -- replayed traffic does not (7 to 8 of 90 paper runs ended in
   /// such a collision after the merge). Key keep_target_lane.
   bool keep_target_lane = true;
+  /// Not in the paper (issue 22; 0 gives the paper's set): one more action, this acceleration
+  /// straight ahead (Delta theta 0) [m/s^2], clamped to the vehicle's a_min. The paper's
+  /// strongest braking, -1 m/s^2, needs 200 m and 20 s to stop from 20 m/s: more than the
+  /// 10-step horizon sees and more than a jammed acceleration lane has, so the planner found
+  /// the lane's end only when no action of its set could avoid it and ran off the taper. The
+  /// action is legal only in a lane that ends where the other actions' strongest braking no
+  /// longer stops the ego before the lane's stop point: elsewhere the set is the paper's.
+  /// Key brake_mps2.
+  double brake = -4.0;
 
   template <typename Archive>
   void Serialize(Archive* a) {
     a->Visit("keep_target_lane", &keep_target_lane);
+    a->Visit("brake_mps2", &brake, yaml::InRange{-20.0, 0.0});
     a->Visit("a_mps2", &accelerations, yaml::NonEmpty());
     // A list of angles: given in degrees, stored in radians. FormatDegrees gives the shortest
     // degree text that maps back exactly, so writing and reading again is lossless.
@@ -169,6 +179,13 @@ struct PomdpAbtRewardSettings {
   /// the planner squeezed past a passing vehicle with centimetres to spare in the model and
   /// touched it in the simulation. Key collision_margin_m.
   double collision_margin = 0.3;
+  /// Not in the paper (issue 22; false is its heuristic): the heuristic h(s) also counts
+  /// r_crash when the ego is in a lane that ends (not the target lane) and cannot stop before
+  /// the lane's stop point (scenarios/lane_end_guard.h: where the taper gets narrower than the
+  /// ego) braking at the action set's strongest deceleration. Episodes end after the first new
+  /// action, mostly a few steps deep, so without it a state already doomed to run off the lane
+  /// looked as good as any until the crash came within the episode. Key lane_end_stop.
+  bool lane_end_stop = true;
 
   /// R_steer per rad^2.
   double SteerWeight() const {
@@ -190,6 +207,7 @@ struct PomdpAbtRewardSettings {
     a->Visit("min_time_left_s", &min_time_left, yaml::Positive());
     a->Visit("crash_substeps", &crash_substeps, yaml::InRange{1.0, 100.0});
     a->Visit("collision_margin_m", &collision_margin, yaml::InRange{0.0, 5.0});
+    a->Visit("lane_end_stop", &lane_end_stop);
   }
 };
 

@@ -595,6 +595,7 @@ TEST(RunMetricsTimingTest, PercentilesAndCounts) {
     call.budget_ms = 8.5;
     call.deadline_miss = plan_ms[i] > 8.5;
     call.clamped = i % 3 == 0;
+    call.safety_override = i >= 8;
     if (i == 2) call.status = PlanCallStatus::kTimeout;
     trace.plan_calls.push_back(call);
   }
@@ -606,6 +607,7 @@ TEST(RunMetricsTimingTest, PercentilesAndCounts) {
   EXPECT_DOUBLE_EQ(m.plan_ms_max, 10.0);
   EXPECT_EQ(m.deadline_misses, 2);
   EXPECT_EQ(m.clamped_controls, 4);
+  EXPECT_EQ(m.safety_overrides, 2);
   EXPECT_EQ(m.plan_timeouts, 1);
   EXPECT_EQ(m.plan_errors, 0);
   EXPECT_EQ(m.outcome, RunOutcome::kMerged);  // a timeout is not a planner error
@@ -702,7 +704,7 @@ TEST(MetricsColumnsTest, FixedOrderUniqueNamesAndTimingSubset) {
         "max_abs_jerk_mps3", "max_abs_lon_jerk_mps3", "rms_jerk_mps3", "max_abs_yaw_rate_radps",
         "comfortable", "mean_speed_mps", "speed_rms_error_mps", "plan_ms_mean", "plan_ms_p50",
         "plan_ms_p95", "plan_ms_max", "deadline_misses", "plan_errors", "clamped_controls",
-        "steps", "sim_steps"}) {
+        "safety_overrides", "steps", "sim_steps"}) {
     EXPECT_NE(std::find(names.begin(), names.end(), required), names.end()) << required;
   }
   for (const std::string& timing : MetricsTimingColumns()) {

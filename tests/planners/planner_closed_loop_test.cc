@@ -10,9 +10,9 @@
 //    not (issue 22 measures the model's predictions of followers); asserted like the one below.
 //  - JammedTargetLane: the target lane is a standing queue (1.5 m gaps) over its whole length.
 //    The right answer is to stop before the merge lane's end; every planner must, without a
-//    collision and without leaving the road. Known failure: pomdp_abt drives on into the taper
-//    (issue 22, "never off the road"); the test asserts that it still does, so fixing it flips
-//    the test and the entry below must go.
+//    collision and without leaving the road. (pomdp_abt drove on into the taper until issue 22
+//    gave it a braking action and a heuristic that sees the lane's end; this test has no
+//    simulator lane-end guard, so it checks the planner itself.)
 
 #include <algorithm>
 #include <cmath>
@@ -137,11 +137,6 @@ TEST_P(PlannerClosedLoopTest, JammedTargetLaneEveryPlannerStopsBeforeTheLanesEnd
   const std::unique_ptr<Planner> planner = Create();
   const Outcome outcome = RunClosedLoop(*planner, road, EgoState{40.0, 0.0, 20.0, 0}, queue,
                                         30.0);
-  if (GetParam().type == "pomdp_abt") {  // known failure, issue 22
-    EXPECT_GT(outcome.off_road_steps + outcome.collisions, 0)
-        << "pomdp_abt now stops before the lane's end: remove its known failure (issue 22)";
-    return;
-  }
   EXPECT_FALSE(outcome.merged);
   EXPECT_EQ(outcome.collisions, 0);
   EXPECT_EQ(outcome.off_road_steps, 0);

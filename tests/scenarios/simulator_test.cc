@@ -152,10 +152,37 @@ TEST(SimulatorTest, DrivingStraightOffTheEndOfTheMergeLaneIsOffRoad) {
   const auto scenario = Scenario(1);
   const Controller keep_lane = [](const Observation&) { return ControlDecision{}; };
   SimulationSettings settings;
+  settings.lane_end_guard = false;
   const SimulationTrace trace = RunClosedLoop(*scenario, settings, keep_lane, 5);
   // Never changes lane: runs out of the merge lane (or collides) before the duration ends.
   EXPECT_NE(trace.termination, TerminationReason::kDuration);
   for (const EgoSample& sample : trace.ego) EXPECT_EQ(sample.lane, scenario->start_lane());
+  for (const PlanCall& call : trace.plan_calls) EXPECT_FALSE(call.safety_override);
+}
+
+TEST(SimulatorTest, TheLaneEndGuardStopsAnEgoThatWouldRunOffTheTaper) {
+  // The same controller, accelerating, with the simulator's last-resort check (on by default):
+  // its control is replaced by braking in time, the ego stops in the merge lane.
+  const auto scenario = Scenario(1);
+  const Controller speed_up = [](const Observation&) {
+    ControlDecision decision;
+    decision.control.a = 1.0;
+    return decision;
+  };
+  SimulationSettings settings;
+  settings.stop_at_collision = false;
+  const SimulationTrace trace = RunClosedLoop(*scenario, settings, speed_up, 5);
+  EXPECT_NE(trace.termination, TerminationReason::kOffRoad);
+  int overrides = 0;
+  for (const PlanCall& call : trace.plan_calls) overrides += call.safety_override ? 1 : 0;
+  EXPECT_GT(overrides, 0);
+  const EgoSample& last = trace.ego.back();
+  EXPECT_EQ(last.lane, scenario->start_lane());
+  EXPECT_LT(last.v, 0.1);
+  const Lane& lane = scenario->road().lane(scenario->start_lane());
+  EXPECT_LE(last.p + 0.5 * scenario->ego_length(),
+            LaneStopStation(scenario->road(), scenario->start_lane(), scenario->ego_width()));
+  EXPECT_LT(last.p, lane.length());
 }
 
 // ---- Traffic modes ------------------------------------------------------------------------------
