@@ -47,6 +47,7 @@ planners:
         dtheta_deg: [-2, -1, -0.5, 0, 0.5, 1, 2]
         keep_target_lane: true     # ours: no lane change out of the target lane once in it
         brake_mps2: -4             # ours: one more action, -4 m/s^2 straight ahead (paper: none, 0)
+        brake_from_mps2: 2         # ours: legal where a stop before the lane's end needs > 2 m/s^2
       reward:
         R_crash: 1000000
         R_acc: 100

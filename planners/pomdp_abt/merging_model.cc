@@ -79,7 +79,6 @@ MergingModel::MergingModel(const Road& road, int target_lane, double dt, double 
       actions_.push_back(action);
     }
   }
-  for (const Action& action : actions_) regular_braking_ = std::max(regular_braking_, -action.a);
   if (params_.actions.brake < 0.0) {
     Action brake;
     brake.a = std::max(params_.actions.brake, limits.a_min);
@@ -747,9 +746,9 @@ bool MergingModel::StaysInTargetLane(const Ego& ego, const Action& action) const
 
 bool MergingModel::IsActionAllowed(const State& state, int action) {
   if (action == brake_action_) {
-    // An emergency action: only where the set's regular braking no longer stops the ego
-    // before the end of its lane (elsewhere the paper's 35 actions, unchanged).
-    return CannotStop(StartEgo(state), regular_braking_);
+    // An emergency action: only where stopping before the end of the ego's lane needs more
+    // than a comfortable deceleration (elsewhere the paper's 35 actions, unchanged).
+    return CannotStop(StartEgo(state), params_.actions.brake_from);
   }
   if (!params_.actions.keep_target_lane) return true;
   const Ego ego = StartEgo(state);

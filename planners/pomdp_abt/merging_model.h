@@ -109,7 +109,7 @@
 // h also counts -R_crash when the ego, in a lane that ends, cannot stop before the lane's stop
 // point (scenarios/lane_end_guard.h) braking at the action set's strongest deceleration; and the
 // action set has one braking action more (actions.brake_mps2, -4 m/s^2 straight ahead), legal
-// only where the paper's strongest braking (-1 m/s^2) no longer stops the ego there.
+// only where stopping there needs more than actions.brake_from_mps2 (2 m/s^2).
 //
 // Lane probabilities (Observation Model): for a measured vehicle at position p with heading theta,
 // for each lane mu with e = epsilon_mu(p): D = |p - phi_mu(e)|, f1 = exp(-(D / w)^4),
@@ -394,7 +394,6 @@ class MergingModel {
   std::vector<char> lane_ends_;  // per lane: ends and is not the target lane
   std::vector<double> stop_limit_;  // per lane: where the ego's centre must stop (+inf: nowhere)
   double max_braking_ = 0.0;        // the action set's strongest deceleration (> 0) [m/s^2]
-  double regular_braking_ = 0.0;    // the same without the brake action
   int brake_action_ = -1;           // index of actions.brake_mps2's action, -1: none
   std::vector<char> target_neighbours_;  // per lane: a neighbour of the target lane
 

@@ -129,15 +129,20 @@ struct PomdpAbtActionSettings {
   /// strongest braking, -1 m/s^2, needs 200 m and 20 s to stop from 20 m/s: more than the
   /// 10-step horizon sees and more than a jammed acceleration lane has, so the planner found
   /// the lane's end only when no action of its set could avoid it and ran off the taper. The
-  /// action is legal only in a lane that ends where the other actions' strongest braking no
-  /// longer stops the ego before the lane's stop point: elsewhere the set is the paper's.
-  /// Key brake_mps2.
+  /// action is legal only in a lane that ends where stopping before the lane's stop point
+  /// needs more than brake_from_mps2: elsewhere the set is the paper's. Key brake_mps2.
   double brake = -4.0;
+  /// Where the brake action becomes legal [m/s^2 > 0]: stopping before the stop point would
+  /// need a deceleration above this (a comfortable stop; with the paper's -1 m/s^2 the action
+  /// was legal 200 m before the end at 20 m/s and the planner braked hard to let a vehicle
+  /// pass in scenario 3). Key brake_from_mps2.
+  double brake_from = 2.0;
 
   template <typename Archive>
   void Serialize(Archive* a) {
     a->Visit("keep_target_lane", &keep_target_lane);
     a->Visit("brake_mps2", &brake, yaml::InRange{-20.0, 0.0});
+    a->Visit("brake_from_mps2", &brake_from, yaml::Positive());
     a->Visit("a_mps2", &accelerations, yaml::NonEmpty());
     // A list of angles: given in degrees, stored in radians. FormatDegrees gives the shortest
     // degree text that maps back exactly, so writing and reading again is lossless.
