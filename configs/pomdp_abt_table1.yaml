@@ -72,6 +72,7 @@ planners:
         v_des_mps: 27.8
         clip_desired_gap: false    # the paper's IDM form
         v_des_from_speed: true     # ours: each driver's v_des is its measured speed (paper: 27.8)
+        v_des_floor_mps: 1         # ours: ... at least this
       Sigma: {v_des_variance: 9, accel_variance: 0.04}     # Table 1: diag(9, 0.04)
       Q: {position_variance: 0, velocity_variance: 0}       # Table 1: 0
       R: {position_variance: 0.01, velocity_variance: 0.01, heading_variance: 0}

@@ -150,7 +150,8 @@ bool TrafficSettings::IsValid(std::string* error) const {
   if (!ValidDistribution(desired_speed_factor, "desired_speed_factor", 0.1, 3.0, &inner) ||
       !ValidDistribution(time_headway, "time_headway_s", 0.0, 10.0, &inner) ||
       !ValidDistribution(politeness, "politeness", -1.0, 1.0, &inner) ||
-      !ValidDistribution(lane_change_duration, "lane_change_duration_s", 0.5, 20.0, &inner)) {
+      !ValidDistribution(lane_change_duration, "lane_change_duration_s", 0.5, 20.0, &inner) ||
+      !ValidDistribution(yield_decel, "yield_decel_mps2", 0.0, 20.0, &inner)) {
     return fail(inner);
   }
   if (!positive(interaction_distance)) return fail("interaction_distance_m must be > 0");
@@ -201,6 +202,7 @@ TrafficDriver DrawTrafficDriver(const TrafficSettings& settings, double recorded
   const double tau = settings.time_headway.Sample(rng);
   const double politeness = settings.politeness.Sample(rng);
   driver.lane_change_duration = settings.lane_change_duration.Sample(rng);
+  driver.yield_decel = settings.yield_decel.Sample(rng);
   driver.idm =
       settings.Idm(std::max(recorded_mean_speed, 1.0) * driver.desired_speed_factor, tau);
   driver.mobil.politeness = politeness;
@@ -490,6 +492,8 @@ void TrafficModel::BuildMembership(const EgoSample* ego) {
     }
   }
   if (ego != nullptr && ego->lane >= 0) {
+    ego_d_ = ego->d;
+    ego_dtheta_ = ego->dtheta;
     const double along = ego->v * std::cos(ego->dtheta);
     AddEntry(ego->lane, ego->p, along, ego->length, kEgo);
     ego_lanes_.push_back(ego->lane);
@@ -569,9 +573,48 @@ double TrafficModel::Accelerate(Vehicle* vehicle) {
       binding = kObstacle;
     }
   }
+  if (settings_.yielding && vehicle->from_lane < 0 && !info.dead_end) {
+    int merger = kNoVehicle;
+    const double a = YieldToMerger(*vehicle, self, &merger);
+    if (a < acceleration) {
+      acceleration = a;
+      binding = merger;
+    }
+  }
   vehicle->a = Clamp(acceleration, -settings_.max_decel, settings_.a_max);
   vehicle->follows_ego = binding == kEgo;
   return acceleration;
+}
+
+double TrafficModel::YieldToMerger(const Vehicle& vehicle, int self, int* merger) const {
+  double best = kInf;
+  for (const Side side : {Side::kLeft, Side::kRight}) {
+    const std::optional<int> ramp = road_.NeighborAt(vehicle.lane, side, vehicle.p);
+    if (!ramp || !lane_info_[*ramp].dead_end) continue;
+    const double here = vehicle.p + Offset(vehicle.lane, vehicle.p, *ramp);
+    const Neighbour m = Ahead(*ramp, here, self);
+    if (!m.exists() || m.vehicle == kObstacle) continue;
+    MergerView view;
+    view.gap = m.p - here - 0.5 * (m.length + vehicle.length);
+    view.v = m.v;
+    view.to_lane_end = lane_info_[*ramp].deadline - (m.p + 0.5 * m.length);
+    // The driver's lane lies on the ramp's other side: left of a ramp on its right (d > 0).
+    const double toward = side == Side::kRight ? 1.0 : -1.0;
+    if (m.vehicle == kEgo) {
+      view.toward_offset = toward * ego_d_;
+      view.toward_heading = toward * ego_dtheta_;
+    } else {
+      const Vehicle& other = vehicles_[m.vehicle];
+      view.toward_offset = toward * (other.model ? other.d : other.sample.d);
+    }
+    const double a = YieldAcceleration(vehicle.v, vehicle.driver.idm, vehicle.driver.yield_decel,
+                                       view, settings_.yielding_params);
+    if (a < best) {
+      best = a;
+      *merger = m.vehicle;
+    }
+  }
+  return best;
 }
 
 void TrafficModel::Decide(Vehicle* vehicle) {

@@ -34,7 +34,9 @@
 //     each lane the vehicle is a member of, the minimum taken; on a lane that ends beside a lane
 //     that continues (an on-ramp's acceleration lane) also towards a virtual stopped obstacle at
 //     the merge deadline (the end of the change-allowed interval or where the lane gets narrower
-//     than a car, whichever comes first). The result is clamped to [-max_decel, a_max].
+//     than a car, whichever comes first), and (issue 22, key yielding) towards the nearest merger
+//     on an adjacent acceleration lane that signals, when the driver yields to it
+//     (scenarios/yielding.h: zipper merging). The result is clamped to [-max_decel, a_max].
 //     AgentSample::follows_ego is set when the binding term was the ego.
 //  3. Lane changes: MOBIL (models/mobil.h) every `decision_period` per vehicle (staggered by track
 //     id), towards each neighbour lane into which a change is allowed, never into a hard shoulder
@@ -82,6 +84,7 @@
 #include "models/road.h"
 #include "scenarios/trace.h"
 #include "scenarios/yaml_fields.h"
+#include "scenarios/yielding.h"
 
 namespace merge {
 
@@ -170,6 +173,13 @@ struct TrafficSettings {
   /// usable_lane_width_m.
   double usable_lane_width = 2.3;
 
+  // ---- Yielding to mergers (scenarios/yielding.h; issue 22).
+  bool yielding = true;  ///< key yielding
+  /// The deceleration a driver accepts to let a signalling merger in [m/s^2], drawn per driver,
+  /// key yield_decel_mps2.
+  ClampedNormalDistribution yield_decel{1.5, 0.5, 0.5, 3.0};
+  YieldingSettings yielding_params;  ///< keys yield_range_m ... zipper_zone_m
+
   /// The IDM of a driver with the given desired speed [m/s] and headway [s].
   IdmParams Idm(double v_des, double tau) const;
   /// True if every field is usable; otherwise false with *error naming the key.
@@ -200,6 +210,17 @@ struct TrafficSettings {
     a->Visit("lane_overlap_m", &lane_overlap, yaml::NonNegative());
     a->Visit("cut_in_anticipation_s", &cut_in_anticipation, yaml::NonNegative());
     a->Visit("usable_lane_width_m", &usable_lane_width, yaml::Positive());
+    a->Visit("yielding", &yielding);
+    a->Visit("yield_decel_mps2", &yield_decel);
+    a->Visit("yield_range_m", &yielding_params.yield_range, yaml::NonNegative());
+    a->Visit("yield_max_speed_difference_mps", &yielding_params.max_speed_difference,
+             yaml::NonNegative());
+    a->Visit("nose_in_offset_m", &yielding_params.nose_in_offset, yaml::NonNegative());
+    // Given in degrees, stored in radians (FormatDegrees maps back exactly).
+    double nose_in_deg = std::stod(yaml::FormatDegrees(yielding_params.nose_in_heading));
+    a->Visit("nose_in_heading_deg", &nose_in_deg, yaml::InRange{0.0, 45.0});
+    yielding_params.nose_in_heading = yaml::DegreesToRadians(nose_in_deg);
+    a->Visit("zipper_zone_m", &yielding_params.zipper_zone, yaml::NonNegative());
   }
 };
 
@@ -215,11 +236,12 @@ struct TrafficDriver {
   MobilParams mobil;                  ///< preferred side / bias set per decision
   double lane_change_duration = 4.5;  ///< [s]
   double desired_speed_factor = 1.0;  ///< the drawn factor (idm.v_des / recorded mean speed)
+  double yield_decel = 1.5;           ///< accepted to let a merger in [m/s^2] (yielding.h)
 };
 
 /// The driver of track `track_id` in the run with `traffic_seed`: a generator seeded by
 /// std::seed_seq{seed (2 words), track_id} draws, in this order, desired_speed_factor,
-/// time_headway, politeness, lane_change_duration. recorded_mean_speed [m/s] (clamped to >= 1).
+/// time_headway, politeness, lane_change_duration, yield_decel. recorded_mean_speed [m/s] (clamped to >= 1).
 TrafficDriver DrawTrafficDriver(const TrafficSettings& settings, double recorded_mean_speed,
                                 std::uint64_t traffic_seed, int track_id);
 
@@ -278,6 +300,9 @@ class TrafficModel {
   void CheckAbort(Vehicle* vehicle);
   void Integrate(Vehicle* vehicle);
   void HybridTriggers(const EgoSample* ego);
+  /// The acceleration with which the driver lets the nearest signalling merger on an adjacent
+  /// acceleration lane in (yielding.h), +inf if none; *merger: the merger's vehicle index.
+  double YieldToMerger(const Vehicle& vehicle, int self, int* merger) const;
   void Admit(const std::vector<AgentSample>& recorded);
   void Emit(std::vector<AgentSample>* out);
   AgentSample SampleOf(const Vehicle& vehicle) const;
@@ -312,6 +337,7 @@ class TrafficModel {
   std::unordered_map<int, AgentSample> recorded_now_;   // recorded samples of the current frame
   std::vector<std::vector<Entry>> lanes_;               // members per lane, sorted by p
   std::vector<int> ego_lanes_;                          // lanes the ego is a member of
+  double ego_d_ = 0.0, ego_dtheta_ = 0.0;               // the ego's offset and heading offset
   double t_ = 0.0;
   int lane_changes_started_ = 0;
   int lane_changes_aborted_ = 0;

@@ -107,8 +107,14 @@ MergingModel::MergingModel(const Road& road, int target_lane, double dt, double 
   for (int lane = 0; lane < road.num_lanes(); ++lane) {
     const auto k = static_cast<std::size_t>(lane);
     lane_ends_[k] = road.attributes(lane).ends && lane != target_lane_ ? 1 : 0;
-    // Where the ego's centre must stop in a lane that ends: its front before the stop point.
-    if (lane_ends_[k]) stop_limit_[k] = LaneStopStation(road, lane, ego_width_) - 0.5 * ego_length_;
+    // Where the ego's centre must stop in a lane that ends: its front before the stop point,
+    // with the simulator's lane-end guard's margin (so that a stop the model plans is one the
+    // guard accepts).
+    if (lane_ends_[k]) {
+      const LaneEndGuardParams guard;
+      stop_limit_[k] = LaneStopStation(road, lane, ego_width_, guard) - 0.5 * ego_length_ -
+                       guard.stop_margin_m;
+    }
   }
   target_neighbours_.assign(static_cast<std::size_t>(road.num_lanes()), 0);
   for (const NeighborInterval& interval : road.neighbors(target_lane_)) {
@@ -275,7 +281,7 @@ void MergingModel::SetMeasurement(const MergeMeasurement& measurement, int time)
     const MeasuredVehicle& vehicle = measurement.vehicles[k];
     // The speed along the most probable lane (hypotheses are sorted by probability).
     v_des_[k] = params_.idm.v_des_from_speed && vehicle.num_hypotheses > 0
-                    ? std::max(1.0, vehicle.hypotheses[0].v)
+                    ? std::max(params_.idm.v_des_floor, vehicle.hypotheses[0].v)
                     : params_.idm.v_des;
   }
 }

@@ -236,6 +236,10 @@ struct PomdpAbtIdmSettings {
   /// merge until braking at -1 m/s^2 came too late (2 of 90 paper runs; 0 of 360 with this).
   /// Key v_des_from_speed.
   bool v_des_from_speed = true;
+  /// The floor of that measured desired velocity [m/s] (issue 22; 1 m/s before). A vehicle
+  /// standing in a queue is not a driver who wants to stand: with its measured speed as v_des
+  /// the model predicts stop-and-go traffic to stay where it is. Key v_des_floor_mps.
+  double v_des_floor = 1.0;
 
   template <typename Archive>
   void Serialize(Archive* a) {
@@ -248,6 +252,7 @@ struct PomdpAbtIdmSettings {
     a->Visit("v_des_mps", &v_des, yaml::Positive());
     a->Visit("clip_desired_gap", &clip_desired_gap);
     a->Visit("v_des_from_speed", &v_des_from_speed);
+    a->Visit("v_des_floor_mps", &v_des_floor, yaml::Positive());
   }
 };
 

@@ -326,7 +326,9 @@ TEST(SimulatorTrafficTest, NoCollisionsBetweenTrafficVehiclesOnTheShippedScenari
           EXPECT_TRUE(c.at_fault) << what << " (human): " << c.kind << " with track " << c.track_id
                                   << " at " << c.t << " s";
         }
-        if (i != 2) EXPECT_TRUE(with_human.collisions.empty()) << what << " (human)";
+        if (i != 2) {
+          EXPECT_TRUE(with_human.collisions.empty()) << what << " (human)";
+        }
         // An ego that never merges and stops on the ramp.
         const SimulationTrace with_stopper =
             RunClosedLoop(*scenario, TrafficSettingsFor(mode, seed), StopBeforeTheLaneEnd(), 1);

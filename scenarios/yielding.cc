@@ -1,0 +1,26 @@
+#include "scenarios/yielding.h"
+
+#include <algorithm>
+#include <limits>
+
+namespace merge {
+
+bool MergerSignals(const MergerView& merger, const YieldingSettings& settings) {
+  return merger.changing_toward || merger.toward_offset >= settings.nose_in_offset ||
+         merger.toward_heading >= settings.nose_in_heading ||
+         merger.to_lane_end <= settings.zipper_zone;
+}
+
+double YieldAcceleration(double v, const IdmParams& idm, double yield_decel,
+                         const MergerView& merger, const YieldingSettings& settings) {
+  constexpr double kNone = std::numeric_limits<double>::infinity();
+  if (merger.gap < 0.0 || merger.gap > settings.yield_range) return kNone;
+  if (v - merger.v > settings.max_speed_difference) return kNone;
+  if (!MergerSignals(merger, settings)) return kNone;
+  // Kinematically, shedding the speed difference within the gap needs dv^2 / (2 gap).
+  const double dv = v - merger.v;
+  if (dv > 0.0 && dv * dv > 2.0 * yield_decel * merger.gap) return kNone;
+  return std::max(IdmAcceleration(v, merger.v, merger.gap, idm), -yield_decel);
+}
+
+}  // namespace merge
