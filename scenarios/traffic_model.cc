@@ -919,7 +919,16 @@ void TrafficModel::Admit(const std::vector<AgentSample>& recorded) {
           lane == s.lane || (other.model && other.from_lane == s.lane);
       if (!in_lane) continue;
       if (other.model && other.from_lane == s.lane && lane != s.lane) p = other.p_from;
-      if (std::abs(p - s.p) - 0.5 * (other.length + s.length) < settings_.d_min) room = false;
+      const double gap = std::abs(p - s.p) - 0.5 * (other.length + s.length);
+      // Ahead, the entry speed must also be shed within the gap at the comfortable deceleration:
+      // a car entering at 8 m/s 2 m behind the end of a queue would run into it.
+      double needed = settings_.d_min;
+      if (p > s.p) {
+        const double closing =
+            std::hypot(s.vx, s.vy) - (other.model ? other.v : std::hypot(other.sample.vx, other.sample.vy));
+        if (closing > 0.0) needed += closing * closing / (2.0 * settings_.comfortable_decel);
+      }
+      if (gap < needed) room = false;
     }
     if (room) TakeOver(&vehicle);
   }

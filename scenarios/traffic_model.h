@@ -60,7 +60,9 @@
 // neighbour lane (remaining duration from its lateral speed), else it is steered back to its lane
 // centre. A recorded vehicle more than 1.5 m outside every lane is replayed in every mode.
 // Vehicles entering later appear at their recorded entry state once their bumper gaps in their
-// lane are at least d_min (else they wait at the entry).
+// lane are at least d_min, and the gap ahead also lets them shed their speed towards the vehicle
+// there at comfortable_decel (else they wait at the entry: a queue that has backed up to the
+// map's start would otherwise be run into).
 //
 // Driver parameters are drawn per vehicle from the settings' distributions with a generator seeded
 // by (traffic seed, track id) alone: a vehicle gets the same driver whatever the mode, the planner

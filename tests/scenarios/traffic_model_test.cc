@@ -188,6 +188,31 @@ TEST(TrafficModelTest, OvertakesASlowLeaderWithASmoothLaneChange) {
   EXPECT_NEAR(max_lateral_accel, 5.7735 * kWidth / (4.5 * 4.5), 0.05);
 }
 
+TEST(TrafficModelTest, AnEntryWaitsUntilItCanStopBehindAQueue) {
+  // A queue stands 10 m into the road; a recorded car enters behind it at 8 m/s. It must not
+  // appear 2 m behind the queue's end at that speed (it could not stop): it waits at the entry
+  // until there is room to shed its speed, and nobody overlaps.
+  const Road road = StraightRoad();
+  const std::unordered_map<int, double> mean_speeds{{1, 0.5}, {2, 8.0}};
+  TrafficModel model(road, kDt, DeterministicReactive(), 7, &mean_speeds);
+  const std::vector<AgentSample> first{Car(1, 0, 10.0, 0.0)};
+  std::vector<AgentSample> with_entry = first;
+  with_entry.push_back(Car(2, 0, 3.0, 8.0));
+  std::vector<AgentSample> agents;
+  model.Start(first, nullptr, &agents);
+  bool entered_fast = false;
+  for (int k = 0; k < 250; ++k) {
+    model.Step(k < 5 ? first : with_entry, nullptr, &agents);
+    EXPECT_TRUE(OverlappingTrafficPairs(agents).empty()) << "step " << k;
+    const AgentSample* entry = Find(agents, 2);
+    const AgentSample* queue = Find(agents, 1);
+    if (entry != nullptr && queue != nullptr && queue->x - entry->x < 10.0 && entry->vx > 6.0) {
+      entered_fast = true;
+    }
+  }
+  EXPECT_FALSE(entered_fast);
+}
+
 TEST(TrafficModelTest, DriversAreDrawnReproduciblyFromTheDistributions) {
   TrafficSettings settings;
   const TrafficDriver a = DrawTrafficDriver(settings, 25.0, 99, 3);

@@ -1,0 +1,78 @@
+# The suite's congested regime on the dev split (issue 22): 36 stop-and-go merges, replayed
+# traffic, 1 run each, every planner and the pomdp_abt variants of issue 22 (each one change
+# from the defaults; the last three are model changes measured and not adopted).
+#
+#   build/experiments/run_experiment configs/suite_congested.yaml      # results/suite_congested/
+#
+# About 6 minutes on 2 cores. With `lane_end_guard: false` the simulator's last-resort check is
+# off (off-road runs instead of safety_overrides). configs/suite_congested_reactive.yaml runs the
+# same merges with reactive traffic.
+name: suite_congested
+seed: 1
+runs: 1
+control_period_s: 1.0
+sensing_range_m: 200
+v_des_mps: 27.8
+observation_noise:
+  position_variance: 0.01
+  velocity_variance: 0.01
+  heading_variance: 0.0
+vehicle_limits:
+  a_min_mps2: -4.0
+  a_max_mps2: 2.0
+  dtheta_max_deg: 5.0
+write_traces: false              # a suite's traces are gigabytes; rerun a scenario with traces to look at it
+suite:
+  cache: ../cache/suite
+  manifest: suite/manifest.txt
+scenarios:
+  - {index: ../cache/suite/scenarios/index.csv, where: 'split == "dev" and regime == "congested"'}
+tables:
+  columns: [success, at_fault, not_merged, merge_time, min_ttc, plan_p95]
+  ci: true
+planners:
+  - name: human                  # the recorded merging vehicle, replayed
+    label: Human
+    type: human
+  - name: idm_mobil
+    label: IDM/MOBIL
+    type: idm_mobil
+    control_period_s: 0.1
+  - name: pdm_rules            # PDM-Closed-style rules: merge-policy proposals scored by rollout
+    label: PDM rules
+    type: pdm_rules
+    control_period_s: 0.2      # 5 Hz, at most 10 ms per call
+  - name: pomdp_abt
+    label: POMDP-ABT
+    type: pomdp_abt
+  - name: mpc
+    label: MPC
+    type: mpc
+    control_period_s: 0.5
+  - name: ompl_sst
+    label: OMPL SST
+    type: ompl_sst
+  - name: pomdp_abt_no_brake_action
+    type: pomdp_abt
+    params:
+      actions: {brake_mps2: 0}
+  - name: pomdp_abt_no_lane_end_stop
+    type: pomdp_abt
+    params:
+      reward: {lane_end_stop: false}
+  - name: pomdp_abt_before_issue22
+    type: pomdp_abt
+    params:
+      actions: {brake_mps2: 0}
+      reward: {lane_end_stop: false}
+  - name: pomdp_abt_v_des_floor_8      # a stopped vehicle's IDM v_des at least 8 m/s
+    type: pomdp_abt
+    params:
+      idm: {v_des_floor_mps: 8}
+  - name: pomdp_abt_depth_15           # a 15 s horizon instead of 10 s
+    type: pomdp_abt
+    params:
+      solver: {depth: 15}
+  - name: pomdp_abt_step_2s            # 2 s steps (and planning period): a 20 s horizon
+    type: pomdp_abt
+    control_period_s: 2.0
