@@ -714,7 +714,11 @@ void TrafficModel::Admit(const std::vector<AgentSample>& recorded) {
       const bool on_lane =
           s.lane >= 0 && std::abs(s.d) <= 0.5 * road_.lane(s.lane).WidthFast(s.p) + kOffLaneMargin;
       vehicle.replay_only = !on_lane;
-      vehicle.pending = on_lane && settings_.mode == TrafficMode::kReactive;
+      // Reactive: every vehicle enters by the model once there is room. Hybrid: a vehicle
+      // enters replayed, unless model-driven vehicles (a queue that backed up further than
+      // recorded) leave it no room at its entry; then it waits and enters by the model.
+      vehicle.pending = on_lane && (settings_.mode == TrafficMode::kReactive ||
+                                    !RoomAtEntry(vehicle, /*model_only=*/true));
       index_of_track_[s.track_id] = static_cast<int>(vehicles_.size());
       vehicles_.push_back(vehicle);
       it = index_of_track_.find(s.track_id);
@@ -728,39 +732,42 @@ void TrafficModel::Admit(const std::vector<AgentSample>& recorded) {
       vehicle.alive = false;  // the recorded track ended
     }
   }
-  // Reactive entries: at the recorded entry state once there is room in the lane.
+  // Entries waiting for room: at the recorded entry state once there is room in the lane.
   for (Vehicle& vehicle : vehicles_) {
     if (!vehicle.alive || !vehicle.pending) continue;
-    const AgentSample& s = vehicle.entry_sample;
-    bool room = true;
-    for (const Vehicle& other : vehicles_) {
-      if (&other == &vehicle || !other.alive || other.pending) continue;
-      int lane = -1;
-      double p = 0.0;
-      if (other.model) {
-        lane = other.lane;
-        p = other.p;
-      } else {
-        lane = other.sample.lane;
-        p = other.sample.p;
-      }
-      const bool in_lane =
-          lane == s.lane || (other.model && other.from_lane == s.lane);
-      if (!in_lane) continue;
-      if (other.model && other.from_lane == s.lane && lane != s.lane) p = other.p_from;
-      const double gap = std::abs(p - s.p) - 0.5 * (other.length + s.length);
-      // Ahead, the entry speed must also be shed within the gap at the comfortable deceleration:
-      // a car entering at 8 m/s 2 m behind the end of a queue would run into it.
-      double needed = settings_.d_min;
-      if (p > s.p) {
-        const double closing =
-            std::hypot(s.vx, s.vy) - (other.model ? other.v : std::hypot(other.sample.vx, other.sample.vy));
-        if (closing > 0.0) needed += closing * closing / (2.0 * settings_.comfortable_decel);
-      }
-      if (gap < needed) room = false;
-    }
-    if (room) TakeOver(&vehicle);
+    if (RoomAtEntry(vehicle, settings_.mode == TrafficMode::kHybrid)) TakeOver(&vehicle);
   }
+}
+
+bool TrafficModel::RoomAtEntry(const Vehicle& vehicle, bool model_only) const {
+  const AgentSample& s = vehicle.entry_sample;
+  for (const Vehicle& other : vehicles_) {
+    if (&other == &vehicle || !other.alive || other.pending) continue;
+    if (model_only && !other.model) continue;
+    int lane = -1;
+    double p = 0.0;
+    if (other.model) {
+      lane = other.lane;
+      p = other.p;
+    } else {
+      lane = other.sample.lane;
+      p = other.sample.p;
+    }
+    const bool in_lane = lane == s.lane || (other.model && other.from_lane == s.lane);
+    if (!in_lane) continue;
+    if (other.model && other.from_lane == s.lane && lane != s.lane) p = other.p_from;
+    const double gap = std::abs(p - s.p) - 0.5 * (other.length + s.length);
+    // Ahead, the entry speed must also be shed within the gap at the comfortable deceleration:
+    // a car entering at 8 m/s 2 m behind the end of a queue would run into it.
+    double needed = settings_.d_min;
+    if (p > s.p) {
+      const double closing = std::hypot(s.vx, s.vy) -
+                             (other.model ? other.v : std::hypot(other.sample.vx, other.sample.vy));
+      if (closing > 0.0) needed += closing * closing / (2.0 * settings_.comfortable_decel);
+    }
+    if (gap < needed) return false;
+  }
+  return true;
 }
 
 AgentSample TrafficModel::SampleOf(const Vehicle& vehicle) const {

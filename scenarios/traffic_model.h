@@ -306,6 +306,10 @@ class TrafficModel {
   /// acceleration lane in (yielding.h), +inf if none; *merger: the merger's vehicle index.
   double YieldToMerger(const Vehicle& vehicle, int self, int* merger) const;
   void Admit(const std::vector<AgentSample>& recorded);
+  /// Whether a vehicle may enter at its recorded entry state: bumper gaps >= d_min in its lane
+  /// and, ahead, room to shed its speed at comfortable_decel (model_only: only model-driven
+  /// vehicles count).
+  bool RoomAtEntry(const Vehicle& vehicle, bool model_only) const;
   void Emit(std::vector<AgentSample>* out);
   AgentSample SampleOf(const Vehicle& vehicle) const;
   bool Reaches(int lane, double p, double d, double extent, Side side) const;

@@ -213,6 +213,28 @@ TEST(TrafficModelTest, AnEntryWaitsUntilItCanStopBehindAQueue) {
   EXPECT_FALSE(entered_fast);
 }
 
+TEST(TrafficModelTest, HybridEntryWaitsBehindAModelDrivenQueue) {
+  // Hybrid: the ego beside a standing car switches it to the model. A recorded car entering
+  // behind it at 8 m/s would be replayed into it (its recording does not know the model's
+  // queue); it waits at the entry instead, and nobody overlaps.
+  const Road road = StraightRoad();
+  const std::unordered_map<int, double> mean_speeds{{1, 0.5}, {2, 8.0}};
+  TrafficSettings settings = DeterministicReactive();
+  settings.mode = TrafficMode::kHybrid;
+  TrafficModel model(road, kDt, settings, 7, &mean_speeds);
+  EgoSample ego{0.0, 15.0, kWidth, 0.0, 0.0, 0.0, 0.0, 1, 15.0, 0.0, 4.5, 2.0};
+  std::vector<AgentSample> agents;
+  model.Start({Car(1, 0, 10.0, 0.0)}, &ego, &agents);
+  for (int k = 0; k < 100; ++k) {
+    std::vector<AgentSample> recorded{Car(1, 0, 10.0, 0.0)};
+    if (k >= 5) recorded.push_back(Car(2, 0, 3.0 + 8.0 * (k - 5) * kDt, 8.0));
+    model.Step(recorded, &ego, &agents);
+    EXPECT_TRUE(OverlappingTrafficPairs(agents).empty()) << "step " << k;
+  }
+  ASSERT_NE(Find(agents, 1), nullptr);
+  EXPECT_TRUE(Find(agents, 1)->reactive);
+}
+
 TEST(TrafficModelTest, DriversAreDrawnReproduciblyFromTheDistributions) {
   TrafficSettings settings;
   const TrafficDriver a = DrawTrafficDriver(settings, 25.0, 99, 3);
