@@ -56,8 +56,7 @@ double GuardedAcceleration(const Road& road, const EgoState& state, const EgoCon
                            const VehicleLimits& limits, const LaneEndGuardParams& params) {
   if (!std::isfinite(stop_station)) return control.a;
   const double b = -limits.a_min;  // the hardest braking the ego has [m/s^2]
-  // Where the centre must stop: the front stop_margin_m before the stop point.
-  const double p_limit = stop_station - 0.5 * vehicle_length - params.stop_margin_m;
+  const double p_limit = CentreStopLimit(stop_station, vehicle_length, params);
   if (LeavesLaneBefore(road, state, control, p_limit)) return control.a;
   // Holding the control for hold_s (the speed stays >= 0), then braking at b.
   const double v = state.v;

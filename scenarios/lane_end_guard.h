@@ -34,6 +34,14 @@ struct LaneEndGuardParams {
 double LaneStopStation(const Road& road, int lane, double vehicle_width,
                        const LaneEndGuardParams& params = {});
 
+/// Where the ego's centre must stop on a lane with stop point `stop_station`: its front
+/// stop_margin_m before it (+infinity stays +infinity). The guard and planners that plan to
+/// stop (pomdp_abt) use the same limit.
+inline double CentreStopLimit(double stop_station, double vehicle_length,
+                              const LaneEndGuardParams& params = {}) {
+  return stop_station - 0.5 * vehicle_length - params.stop_margin_m;
+}
+
 /// The acceleration to hold instead of control.a for `hold_s` seconds: control.a if the ego can
 /// still stop (braking at -limits.a_min) before the stop point after holding it, or if it is
 /// leaving the lane before the stop point; else the constant deceleration that stops the front

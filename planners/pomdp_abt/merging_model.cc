@@ -111,9 +111,7 @@ MergingModel::MergingModel(const Road& road, int target_lane, double dt, double 
     // with the simulator's lane-end guard's margin (so that a stop the model plans is one the
     // guard accepts).
     if (lane_ends_[k]) {
-      const LaneEndGuardParams guard;
-      stop_limit_[k] = LaneStopStation(road, lane, ego_width_, guard) - 0.5 * ego_length_ -
-                       guard.stop_margin_m;
+      stop_limit_[k] = CentreStopLimit(LaneStopStation(road, lane, ego_width_), ego_length_);
     }
   }
   target_neighbours_.assign(static_cast<std::size_t>(road.num_lanes()), 0);
@@ -663,7 +661,8 @@ double MergingModel::HeuristicOf(const Ego& ego, const State& state) const {
   const double d_des = DesiredLaneOffsetOf(ego);
   const double v = std::max(ego.v, kHeuristicMinSpeed);
   double h = -params_.reward.R_h * std::abs(d_des / (v * sin_dtheta_max_));
-  if (CrashedOf(ego, state, ego.dtheta) || (params_.reward.lane_end_stop && CannotStop(ego, max_braking_))) {
+  const bool doomed = params_.reward.lane_end_stop && CannotStop(ego, max_braking_);
+  if (doomed || CrashedOf(ego, state, ego.dtheta)) {
     h -= params_.reward.R_crash;
   }
   return h;
