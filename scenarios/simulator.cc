@@ -197,213 +197,263 @@ std::shared_ptr<const Recording> RecordingCache::Get(const RecordingFiles& files
   return recording_;
 }
 
+ClosedLoopSimulation::ClosedLoopSimulation(const LoadedScenario& scenario,
+                                           const SimulationSettings& settings,
+                                           std::uint64_t observation_seed)
+    : scenario_(&scenario),
+      settings_(settings),
+      traffic_(ApplyTrafficOverride(settings.traffic, scenario.spec().traffic)),
+      observation_seed_(observation_seed),
+      dt_(scenario.frame_period()),
+      frames_(static_cast<int>(scenario.replay().size())),
+      length_(scenario.ego_length()),
+      width_(scenario.ego_width()),
+      with_ego_(!settings.ego_absent),
+      ego_(scenario.initial_ego_state()) {
+  const Road& road = scenario.road();
+  trace_.scenario = scenario.spec().name;
+  trace_.dt = dt_;
+  trace_.target_lane = scenario.target_lane();
+  trace_.start_lane = scenario.start_lane();
+  trace_.start_lane_length = road.lane(scenario.start_lane()).length();
+  trace_.v_des = settings.v_des;
+  trace_.traffic = ToString(traffic_.mode);
+  trace_.ego_present = with_ego_;
+  if (!with_ego_) {
+    trace_.ego.push_back(AbsentSample(0.0));
+  } else if (settings.replay_recorded_ego) {
+    trace_.ego.push_back(RecordedSample(0.0, scenario.recorded_ego()[0]));
+  } else {
+    trace_.ego.push_back(SampleOf(0.0, ego_, hold_));
+  }
+  if (traffic_.mode != TrafficMode::kReplay) {
+    model_.emplace(road, dt_, traffic_, settings.traffic_seed, &scenario.track_mean_speed());
+    model_->Start(RecordedAt(0), with_ego_ ? &trace_.ego.back() : nullptr, &agents_);
+    trace_.others.push_back(agents_);
+  } else {
+    trace_.others.push_back(RecordedAt(0));
+  }
+  CheckTraffic(0.0);
+  steps_per_call_ = std::max(1, static_cast<int>(std::lround(settings.control_period / dt_)));
+  stop_station_.resize(static_cast<std::size_t>(road.num_lanes()));
+  for (int lane = 0; lane < road.num_lanes(); ++lane) {
+    stop_station_[static_cast<std::size_t>(lane)] =
+        LaneStopStation(road, lane, width_, settings.lane_end_guard_params);
+  }
+  done_ = frames_ < 2;
+}
+
+EgoSample ClosedLoopSimulation::SampleOf(double t, const EgoState& state,
+                                         const EgoControl& control) const {
+  const VehiclePose pose = EgoGlobalPose(scenario_->road(), state, control.dtheta);
+  return EgoSample{t, pose.position.x(), pose.position.y(), pose.heading, state.v, control.a,
+                   control.dtheta, state.lane, state.p, state.d, length_, width_};
+}
+
+EgoSample ClosedLoopSimulation::RecordedSample(double t,
+                                               const LoadedScenario::RecordedEgo& recorded) const {
+  const double lane_heading =
+      scenario_->road().lane(recorded.state.lane).HeadingAngle(recorded.state.p);
+  const double dtheta = std::remainder(recorded.heading - lane_heading, 2.0 * M_PI);
+  return EgoSample{t, recorded.x, recorded.y, recorded.heading, recorded.state.v,
+                   recorded.lon_acceleration, dtheta, recorded.state.lane, recorded.state.p,
+                   recorded.state.d, length_, width_};
+}
+
+EgoSample ClosedLoopSimulation::AbsentSample(double t) const {
+  EgoSample sample;
+  sample.t = t;
+  sample.lane = -1;
+  sample.length = length_;
+  sample.width = width_;
+  return sample;
+}
+
+// The recorded vehicles of frame k that make up the traffic (without an ego, the human's track
+// too).
+const std::vector<AgentSample>& ClosedLoopSimulation::RecordedAt(int k) {
+  const LoadedScenario::RecordedEgo& human = scenario_->recorded_ego()[static_cast<std::size_t>(k)];
+  if (with_ego_ || !human.present) return scenario_->replay()[static_cast<std::size_t>(k)];
+  recorded_buffer_ = scenario_->replay()[static_cast<std::size_t>(k)];
+  recorded_buffer_.push_back(human.agent);
+  std::sort(recorded_buffer_.begin(), recorded_buffer_.end(),
+            [](const AgentSample& a, const AgentSample& b) { return a.track_id < b.track_id; });
+  return recorded_buffer_;
+}
+
+void ClosedLoopSimulation::CheckTraffic(double t) {
+  if (!model_) return;  // replayed vehicles only: the recording's business
+  for (const auto& [a, b] : OverlappingTrafficPairs(trace_.others.back())) {
+    if (colliding_pairs_.insert({a, b}).second) trace_.traffic_collisions.push_back({t, a, b});
+  }
+}
+
+bool ClosedLoopSimulation::AwaitsControl() const {
+  return !done_ && with_ego_ && !settings_.replay_recorded_ego && k_ % steps_per_call_ == 0 &&
+         applied_frame_ != k_;
+}
+
+Observation ClosedLoopSimulation::Observe() {
+  if (!AwaitsControl()) throw std::logic_error("ClosedLoopSimulation::Observe: no planning call now");
+  const Road& road = scenario_->road();
+  Observation observation;
+  observation.time = time();
+  const VehiclePose pose = EgoGlobalPose(road, ego_, hold_.dtheta);
+  observation.ego = EgoObservation{ego_, pose.position, pose.heading, hold_.dtheta, hold_.a,
+                                   length_, width_};
+  observation.road = &road;
+  observation.target_lane = scenario_->target_lane();
+  observation.limits = settings_.limits;
+  observation.control_period = steps_per_call_ * dt_;
+  const double sigma_position = std::sqrt(settings_.noise.position_variance);
+  const double sigma_velocity = std::sqrt(settings_.noise.velocity_variance);
+  const double sigma_heading = std::sqrt(settings_.noise.heading_variance);
+  for (const AgentSample& agent : trace_.others.back()) {
+    const Vec2 position(agent.x, agent.y);
+    if ((position - pose.position).norm() > settings_.sensing_range) continue;
+    // The noise of vehicle i at frame k depends on (seed, frame, track) alone, so every planner
+    // sees the same measurement of the same vehicle at the same time (paired runs).
+    std::mt19937_64 rng(Mix(observation_seed_ ^ Mix(static_cast<std::uint64_t>(k_) << 20 ^
+                                                    static_cast<std::uint64_t>(agent.track_id))));
+    VehicleMeasurement m;
+    m.track_id = agent.track_id;
+    // One draw per statement: the order of evaluating function arguments is unspecified (g++
+    // and clang differ), so Vec2(normal(rng), normal(rng)) would give each compiler different
+    // noise. y is drawn before x, the order of the g++ builds that produced the published
+    // results.
+    const auto noise2 = [&](double sigma) {
+      const double y = normal_(rng);
+      const double x = normal_(rng);
+      return Vec2(sigma * x, sigma * y);
+    };
+    m.position = position + noise2(sigma_position);
+    m.velocity = Vec2(agent.vx, agent.vy) + noise2(sigma_velocity);
+    Vec2 heading = Vec2(std::cos(agent.heading), std::sin(agent.heading)) + noise2(sigma_heading);
+    m.heading = heading.norm() > 1e-9 ? Vec2(heading.normalized()) : Vec2(1.0, 0.0);
+    m.width = agent.width;
+    m.length = agent.length;
+    observation.others.push_back(m);
+  }
+  return observation;
+}
+
+void ClosedLoopSimulation::Apply(const ControlDecision& decision) {
+  if (!AwaitsControl()) throw std::logic_error("ClosedLoopSimulation::Apply: no planning call now");
+  applied_frame_ = k_;
+  PlanCall record = decision.record;
+  record.t = time();
+  if (record.status == PlanCallStatus::kError || !std::isfinite(decision.control.a) ||
+      !std::isfinite(decision.control.dtheta)) {
+    record.status = PlanCallStatus::kError;
+    if (record.message.empty()) record.message = "non-finite control";
+    trace_.plan_calls.push_back(record);
+    trace_.termination = TerminationReason::kPlannerError;
+    trace_.error_message = record.message;
+    done_ = true;  // the control is never integrated
+    return;
+  }
+  const EgoControl requested = decision.control;
+  const VehicleLimits& limits = settings_.limits;
+  hold_.a = Clamp(requested.a, limits.a_min, limits.a_max);
+  hold_.dtheta = Clamp(requested.dtheta, -limits.dtheta_max, limits.dtheta_max);
+  record.clamped = hold_.a != requested.a || hold_.dtheta != requested.dtheta;
+  if (settings_.lane_end_guard) {
+    const double guarded = GuardedAcceleration(
+        scenario_->road(), ego_, hold_, steps_per_call_ * dt_,
+        stop_station_[static_cast<std::size_t>(ego_.lane)], length_, limits,
+        settings_.lane_end_guard_params);
+    if (guarded < hold_.a) {
+      hold_.a = guarded;
+      record.safety_override = true;
+    }
+  }
+  record.requested_a = requested.a;
+  record.requested_dtheta = requested.dtheta;
+  trace_.plan_calls.push_back(record);
+}
+
+void ClosedLoopSimulation::StepFrame() {
+  if (done_) throw std::logic_error("ClosedLoopSimulation::StepFrame: the run has ended");
+  if (AwaitsControl()) {
+    throw std::logic_error("ClosedLoopSimulation::StepFrame: a planning call is due (Apply first)");
+  }
+  const Road& road = scenario_->road();
+  const int k = k_;
+  // The ego and the traffic move simultaneously: the traffic reacts to the ego of step k.
+  const EgoSample ego_now = trace_.ego.back();
+  const double t_next = (k + 1) * dt_;
+  if (!with_ego_) {
+    trace_.ego.push_back(AbsentSample(t_next));
+  } else if (settings_.replay_recorded_ego) {
+    const LoadedScenario::RecordedEgo& recorded =
+        scenario_->recorded_ego()[static_cast<std::size_t>(k + 1)];
+    if (!recorded.present) {  // the recorded track ends: the run ends at its last frame
+      done_ = true;
+      return;
+    }
+    trace_.ego.push_back(RecordedSample(t_next, recorded));
+    ego_ = recorded.state;
+  } else {
+    ego_ = StepEgo(road, ego_, hold_, dt_);
+    trace_.ego.push_back(SampleOf(t_next, ego_, hold_));
+  }
+  if (model_) {
+    model_->Step(RecordedAt(k + 1), with_ego_ ? &ego_now : nullptr, &agents_);
+    trace_.others.push_back(agents_);
+  } else {
+    trace_.others.push_back(RecordedAt(k + 1));
+  }
+  CheckTraffic(t_next);
+  k_ = k + 1;
+  if (k_ + 1 >= frames_) done_ = true;
+  if (!with_ego_) return;
+
+  const EgoSample& now = trace_.ego.back();
+  const OrientedBox ego_box{Vec2(now.x, now.y), now.heading, length_, width_};
+  for (const AgentSample& agent : trace_.others.back()) {
+    const OrientedBox box{Vec2(agent.x, agent.y), agent.heading, agent.length, agent.width};
+    if (BoxesOverlap(ego_box, box)) trace_.collisions.push_back(Classify(t_next, agent, now));
+  }
+  if (!trace_.collisions.empty()) {
+    trace_.termination = TerminationReason::kCollision;
+    if (settings_.stop_at_collision) {
+      done_ = true;
+      return;
+    }
+  }
+  const bool out_of_lane_end = road.attributes(ego_.lane).ends &&
+                               ego_.p >= road.lane(ego_.lane).length() - 1e-6;
+  if (out_of_lane_end && LaneEndsAtMapEdge(road, ego_.lane)) {
+    if (trace_.termination == TerminationReason::kDuration) {
+      trace_.termination = TerminationReason::kLeftMap;
+    }
+    done_ = true;
+    return;
+  }
+  if (out_of_lane_end ||
+      CheckRoadBounds(road, ego_, now.dtheta, length_, width_) != RoadBound::kInside) {
+    if (trace_.termination == TerminationReason::kDuration) {
+      trace_.termination = TerminationReason::kOffRoad;
+    }
+    if (settings_.stop_off_road) done_ = true;
+  }
+}
+
+void ClosedLoopSimulation::AdvanceToNextCall() {
+  while (!done_ && !AwaitsControl()) StepFrame();
+}
+
 SimulationTrace RunClosedLoop(const LoadedScenario& scenario, const SimulationSettings& settings,
                               const Controller& controller, std::uint64_t observation_seed) {
-  const Road& road = scenario.road();
-  const double dt = scenario.frame_period();
-  const int frames = static_cast<int>(scenario.replay().size());
-  SimulationTrace trace;
-  trace.scenario = scenario.spec().name;
-  trace.dt = dt;
-  trace.target_lane = scenario.target_lane();
-  trace.start_lane = scenario.start_lane();
-  trace.start_lane_length = road.lane(scenario.start_lane()).length();
-  trace.v_des = settings.v_des;
-  const TrafficSettings traffic = ApplyTrafficOverride(settings.traffic, scenario.spec().traffic);
-  trace.traffic = ToString(traffic.mode);
-  const bool with_ego = !settings.ego_absent;
-  trace.ego_present = with_ego;
-
-  EgoState ego = scenario.initial_ego_state();
-  EgoControl hold;
-  const double length = scenario.ego_length();
-  const double width = scenario.ego_width();
-  auto sample_of = [&](double t, const EgoState& state, const EgoControl& control) {
-    const VehiclePose pose = EgoGlobalPose(road, state, control.dtheta);
-    return EgoSample{t, pose.position.x(), pose.position.y(), pose.heading, state.v, control.a,
-                     control.dtheta, state.lane, state.p, state.d, length, width};
-  };
-  auto recorded_sample = [&](double t, const LoadedScenario::RecordedEgo& recorded) {
-    const double lane_heading = road.lane(recorded.state.lane).HeadingAngle(recorded.state.p);
-    const double dtheta = std::remainder(recorded.heading - lane_heading, 2.0 * M_PI);
-    return EgoSample{t, recorded.x, recorded.y, recorded.heading, recorded.state.v,
-                     recorded.lon_acceleration, dtheta, recorded.state.lane, recorded.state.p,
-                     recorded.state.d, length, width};
-  };
-  auto absent_sample = [&](double t) {
-    EgoSample sample;
-    sample.t = t;
-    sample.lane = -1;
-    sample.length = length;
-    sample.width = width;
-    return sample;
-  };
-  if (!with_ego) {
-    trace.ego.push_back(absent_sample(0.0));
-  } else if (settings.replay_recorded_ego) {
-    trace.ego.push_back(recorded_sample(0.0, scenario.recorded_ego()[0]));
-  } else {
-    trace.ego.push_back(sample_of(0.0, ego, hold));
-  }
-
-  // The recorded vehicles of frame k that make up the traffic (without an ego, the human's
-  // track too).
-  std::vector<AgentSample> recorded_buffer;
-  auto recorded_at = [&](int k) -> const std::vector<AgentSample>& {
-    const LoadedScenario::RecordedEgo& human = scenario.recorded_ego()[k];
-    if (with_ego || !human.present) return scenario.replay()[k];
-    recorded_buffer = scenario.replay()[k];
-    recorded_buffer.push_back(human.agent);
-    std::sort(recorded_buffer.begin(), recorded_buffer.end(),
-              [](const AgentSample& a, const AgentSample& b) { return a.track_id < b.track_id; });
-    return recorded_buffer;
-  };
-  std::optional<TrafficModel> model;
-  std::vector<AgentSample> agents;
-  if (traffic.mode != TrafficMode::kReplay) {
-    model.emplace(road, dt, traffic, settings.traffic_seed, &scenario.track_mean_speed());
-    model->Start(recorded_at(0), with_ego ? &trace.ego.back() : nullptr, &agents);
-    trace.others.push_back(agents);
-  } else {
-    trace.others.push_back(recorded_at(0));
-  }
-  std::set<std::pair<int, int>> colliding_pairs;
-  auto check_traffic = [&](double t) {
-    if (!model) return;  // replayed vehicles only: the recording's business
-    for (const auto& [a, b] : OverlappingTrafficPairs(trace.others.back())) {
-      if (colliding_pairs.insert({a, b}).second) trace.traffic_collisions.push_back({t, a, b});
-    }
-  };
-  check_traffic(0.0);
-
-  const int steps_per_call = std::max(1, static_cast<int>(std::lround(settings.control_period / dt)));
-  std::vector<double> stop_station(road.num_lanes());
-  for (int lane = 0; lane < road.num_lanes(); ++lane) {
-    stop_station[lane] = LaneStopStation(road, lane, width, settings.lane_end_guard_params);
-  }
-  std::normal_distribution<double> normal(0.0, 1.0);
-  const double sigma_position = std::sqrt(settings.noise.position_variance);
-  const double sigma_velocity = std::sqrt(settings.noise.velocity_variance);
-  const double sigma_heading = std::sqrt(settings.noise.heading_variance);
-
-  for (int k = 0; k + 1 < frames; ++k) {
-    const double t = k * dt;
-    if (with_ego && !settings.replay_recorded_ego && k % steps_per_call == 0) {
-      Observation observation;
-      observation.time = t;
-      const VehiclePose pose = EgoGlobalPose(road, ego, hold.dtheta);
-      observation.ego = EgoObservation{ego, pose.position, pose.heading, hold.dtheta, hold.a,
-                                       length, width};
-      observation.road = &road;
-      observation.target_lane = scenario.target_lane();
-      observation.limits = settings.limits;
-      observation.control_period = steps_per_call * dt;
-      for (const AgentSample& agent : trace.others.back()) {
-        const Vec2 position(agent.x, agent.y);
-        if ((position - pose.position).norm() > settings.sensing_range) continue;
-        // The noise of vehicle i at frame k depends on (seed, frame, track) alone, so every
-        // planner sees the same measurement of the same vehicle at the same time (paired runs).
-        std::mt19937_64 rng(Mix(observation_seed ^ Mix(static_cast<std::uint64_t>(k) << 20 ^
-                                                       static_cast<std::uint64_t>(agent.track_id))));
-        VehicleMeasurement m;
-        m.track_id = agent.track_id;
-        // One draw per statement: the order of evaluating function arguments is unspecified
-        // (g++ and clang differ), so Vec2(normal(rng), normal(rng)) would give each compiler
-        // different noise. y is drawn before x, the order of the g++ builds that produced the
-        // published results.
-        const auto noise2 = [&](double sigma) {
-          const double y = normal(rng);
-          const double x = normal(rng);
-          return Vec2(sigma * x, sigma * y);
-        };
-        m.position = position + noise2(sigma_position);
-        m.velocity = Vec2(agent.vx, agent.vy) + noise2(sigma_velocity);
-        Vec2 heading = Vec2(std::cos(agent.heading), std::sin(agent.heading)) + noise2(sigma_heading);
-        m.heading = heading.norm() > 1e-9 ? Vec2(heading.normalized()) : Vec2(1.0, 0.0);
-        m.width = agent.width;
-        m.length = agent.length;
-        observation.others.push_back(m);
-      }
-      ControlDecision decision = controller(observation);
-      PlanCall record = decision.record;
-      record.t = t;
-      if (record.status == PlanCallStatus::kError || !std::isfinite(decision.control.a) ||
-          !std::isfinite(decision.control.dtheta)) {
-        record.status = PlanCallStatus::kError;
-        if (record.message.empty()) record.message = "non-finite control";
-        trace.plan_calls.push_back(record);
-        trace.termination = TerminationReason::kPlannerError;
-        trace.error_message = record.message;
-        return trace;  // the control is never integrated
-      }
-      const EgoControl requested = decision.control;
-      hold.a = Clamp(requested.a, settings.limits.a_min, settings.limits.a_max);
-      hold.dtheta = Clamp(requested.dtheta, -settings.limits.dtheta_max, settings.limits.dtheta_max);
-      record.clamped = hold.a != requested.a || hold.dtheta != requested.dtheta;
-      if (settings.lane_end_guard) {
-        const double guarded =
-            GuardedAcceleration(road, ego, hold, steps_per_call * dt, stop_station[ego.lane],
-                                length, settings.limits, settings.lane_end_guard_params);
-        if (guarded < hold.a) {
-          hold.a = guarded;
-          record.safety_override = true;
-        }
-      }
-      record.requested_a = requested.a;
-      record.requested_dtheta = requested.dtheta;
-      trace.plan_calls.push_back(record);
-    }
-
-    // The ego and the traffic move simultaneously: the traffic reacts to the ego of step k.
-    const EgoSample ego_now = trace.ego.back();
-    const double t_next = (k + 1) * dt;
-    if (!with_ego) {
-      trace.ego.push_back(absent_sample(t_next));
-    } else if (settings.replay_recorded_ego) {
-      const LoadedScenario::RecordedEgo& recorded = scenario.recorded_ego()[k + 1];
-      if (!recorded.present) break;  // the recorded track ends: the run ends at its last frame
-      trace.ego.push_back(recorded_sample(t_next, recorded));
-      ego = recorded.state;
+  ClosedLoopSimulation simulation(scenario, settings, observation_seed);
+  while (!simulation.done()) {
+    if (simulation.AwaitsControl()) {
+      simulation.Apply(controller(simulation.Observe()));
     } else {
-      ego = StepEgo(road, ego, hold, dt);
-      trace.ego.push_back(sample_of(t_next, ego, hold));
-    }
-    if (model) {
-      model->Step(recorded_at(k + 1), with_ego ? &ego_now : nullptr, &agents);
-      trace.others.push_back(agents);
-    } else {
-      trace.others.push_back(recorded_at(k + 1));
-    }
-    check_traffic(t_next);
-    if (!with_ego) continue;
-
-    const EgoSample& now = trace.ego.back();
-    const OrientedBox ego_box{Vec2(now.x, now.y), now.heading, length, width};
-    for (const AgentSample& agent : trace.others.back()) {
-      const OrientedBox box{Vec2(agent.x, agent.y), agent.heading, agent.length, agent.width};
-      if (BoxesOverlap(ego_box, box)) trace.collisions.push_back(Classify(t_next, agent, now));
-    }
-    if (!trace.collisions.empty()) {
-      trace.termination = TerminationReason::kCollision;
-      if (settings.stop_at_collision) return trace;
-    }
-    const bool out_of_lane_end = road.attributes(ego.lane).ends &&
-                                 ego.p >= road.lane(ego.lane).length() - 1e-6;
-    if (out_of_lane_end && LaneEndsAtMapEdge(road, ego.lane)) {
-      if (trace.termination == TerminationReason::kDuration) {
-        trace.termination = TerminationReason::kLeftMap;
-      }
-      return trace;
-    }
-    if (out_of_lane_end ||
-        CheckRoadBounds(road, ego, now.dtheta, length, width) != RoadBound::kInside) {
-      if (trace.termination == TerminationReason::kDuration) {
-        trace.termination = TerminationReason::kOffRoad;
-      }
-      if (settings.stop_off_road) return trace;
+      simulation.StepFrame();
     }
   }
-  return trace;
+  return simulation.TakeTrace();
 }
 
 }  // namespace merge

@@ -10,6 +10,9 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
+#include <random>
+#include <set>
 #include <string>
 #include <unordered_map>
 
@@ -139,6 +142,75 @@ struct ControlDecision {
   PlanCall record;
 };
 using Controller = std::function<ControlDecision(const Observation&)>;
+
+/// One closed-loop episode stepped from outside, frame by frame (RunClosedLoop drives it with a
+/// Controller; the Python environment, issue 21, one control period per env step). At every
+/// planning call -- AwaitsControl() -- Observe() gives the call's observation and Apply() holds
+/// the decision's control; StepFrame() advances one frame otherwise. The same scenario, settings
+/// and seeds give the same trace whoever drives it.
+class ClosedLoopSimulation {
+ public:
+  /// Starts the episode at the scenario's start frame. `scenario` must outlive this object.
+  ClosedLoopSimulation(const LoadedScenario& scenario, const SimulationSettings& settings,
+                       std::uint64_t observation_seed);
+
+  /// The run has ended: its duration, a collision, off the road, a planner error, the recorded
+  /// track's end (trace().termination says which).
+  bool done() const { return done_; }
+  /// A planning call is due before the next frame (Observe, then Apply).
+  bool AwaitsControl() const;
+  /// The observation of the planning call due now. Throws std::logic_error if none is due.
+  Observation Observe();
+  /// Holds `decision.control` from now on (clamped to the limits, then the lane-end guard) and
+  /// records the call; a kError record or a non-finite control ends the run as planner_error.
+  /// Throws std::logic_error if no call is due.
+  void Apply(const ControlDecision& decision);
+  /// Advances one frame. Throws std::logic_error when done or a call is due.
+  void StepFrame();
+  /// Advances frames until the next planning call or the end of the run.
+  void AdvanceToNextCall();
+
+  double time() const { return k_ * dt_; }
+  int frame() const { return k_; }  ///< frames since the start frame
+  const EgoState& ego_state() const { return ego_; }
+  const EgoControl& held_control() const { return hold_; }
+  const SimulationTrace& trace() const { return trace_; }
+  /// Moves the trace out; the simulation is unusable afterwards.
+  SimulationTrace TakeTrace() { done_ = true; return std::move(trace_); }
+  const LoadedScenario& scenario() const { return *scenario_; }
+  /// The traffic settings in effect (the settings' with the scenario's override).
+  const TrafficSettings& traffic() const { return traffic_; }
+
+ private:
+  EgoSample SampleOf(double t, const EgoState& state, const EgoControl& control) const;
+  EgoSample RecordedSample(double t, const LoadedScenario::RecordedEgo& recorded) const;
+  EgoSample AbsentSample(double t) const;
+  const std::vector<AgentSample>& RecordedAt(int k);
+  void CheckTraffic(double t);
+
+  const LoadedScenario* scenario_;
+  SimulationSettings settings_;
+  TrafficSettings traffic_;
+  std::uint64_t observation_seed_;
+  double dt_;
+  int frames_;
+  double length_;
+  double width_;
+  bool with_ego_;
+  EgoState ego_;
+  EgoControl hold_;
+  SimulationTrace trace_;
+  std::vector<AgentSample> recorded_buffer_;
+  std::optional<TrafficModel> model_;
+  std::vector<AgentSample> agents_;
+  std::set<std::pair<int, int>> colliding_pairs_;
+  int steps_per_call_ = 1;
+  std::vector<double> stop_station_;
+  std::normal_distribution<double> normal_{0.0, 1.0};
+  int k_ = 0;
+  int applied_frame_ = -1;  // the frame whose planning call has been applied
+  bool done_ = false;
+};
 
 /// Runs one closed-loop episode from the scenario's start frame for its duration, or until a
 /// collision / leaving the road / a planner error. Observation noise comes only from
