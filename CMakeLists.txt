@@ -13,6 +13,8 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 option(MERGE_BUILD_TESTS "Build the unit tests" ON)
 option(MERGE_BUILD_BENCHMARKS "Build the Google Benchmark binaries" ON)
+# The Python module merge_bench and the "python" planner type (issue 21): pybind11, python3-dev.
+option(MERGE_BUILD_PYTHON "Build the merge_bench Python module and the python planner" ON)
 
 # Debian's GeographicLib ships only a Find module.
 list(APPEND CMAKE_MODULE_PATH /usr/share/cmake/geographiclib)
@@ -25,6 +27,20 @@ find_package(GeographicLib REQUIRED)
 find_package(fmt REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(TBB REQUIRED)  # experiments: parallel runs (run_experiment --jobs)
+
+if(MERGE_BUILD_PYTHON)
+  # Debian's python3 (its numpy, matplotlib and pytest are the python3-* packages), not one
+  # earlier on PATH (pyenv, a venv), unless Python3_EXECUTABLE is given.
+  if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python3_EXECUTABLE /usr/bin/python3)
+  endif()
+  find_package(Python3 3.9 REQUIRED COMPONENTS Interpreter Development)
+  find_package(pybind11 2.6 CONFIG REQUIRED)
+  # Every library goes into the merge_bench extension module: position-independent code.
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+  # Where the merge_bench package is assembled in the build tree (PYTHONPATH=build/python).
+  set(MERGE_PYTHON_PACKAGE_DIR ${CMAKE_BINARY_DIR}/python)
+endif()
 
 add_compile_options(-Wall -Wextra -Wpedantic)
 
@@ -39,6 +55,9 @@ add_subdirectory(scenarios)
 add_subdirectory(planners)
 add_subdirectory(metrics)
 add_subdirectory(experiments)
+if(MERGE_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
 
 if(MERGE_BUILD_TESTS)
   find_package(GTest REQUIRED)

@@ -8,6 +8,9 @@
 #include "planners/pdm_rules/pdm_rules_planner.h"
 #include "planners/mpc/mpc_planner.h"
 #include "planners/pomdp_abt/pomdp_abt_planner.h"
+#ifdef MERGE_WITH_PYTHON
+#include "planners/python/python_planner.h"
+#endif
 
 namespace merge {
 
@@ -26,6 +29,10 @@ const std::vector<PlannerRegistration>& RegisteredPlanners() {
        &MakeMpcPlanner},
       {"pomdp_abt", "the paper's POMDP solved online by ABT (Kollarcik & Hanzalek, Table 1)",
        &MakePomdpAbtPlanner},
+#ifdef MERGE_WITH_PYTHON  // a build with MERGE_BUILD_PYTHON (not the sanitizer build)
+      {"python", "a planner written in Python (a merge_bench.Planner subclass; params.module)",
+       &MakePythonPlanner},
+#endif
   };
   return kPlanners;
 }

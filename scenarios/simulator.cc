@@ -295,6 +295,10 @@ bool ClosedLoopSimulation::AwaitsControl() const {
 
 Observation ClosedLoopSimulation::Observe() {
   if (!AwaitsControl()) throw std::logic_error("ClosedLoopSimulation::Observe: no planning call now");
+  return ObservationNow();
+}
+
+Observation ClosedLoopSimulation::ObservationNow() {
   const Road& road = scenario_->road();
   Observation observation;
   observation.time = time();

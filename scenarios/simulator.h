@@ -161,6 +161,9 @@ class ClosedLoopSimulation {
   bool AwaitsControl() const;
   /// The observation of the planning call due now. Throws std::logic_error if none is due.
   Observation Observe();
+  /// The observation a planning call would get at the current frame, due or not (the Python
+  /// environment's final observation); the same noise as Observe() at that frame.
+  Observation ObservationNow();
   /// Holds `decision.control` from now on (clamped to the limits, then the lane-end guard) and
   /// records the call; a kError record or a non-finite control ends the run as planner_error.
   /// Throws std::logic_error if no call is due.

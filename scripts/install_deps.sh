@@ -10,6 +10,7 @@ PACKAGES=(
   libceres-dev libtbb-dev
   libompl-dev libboost-serialization-dev libboost-filesystem-dev libboost-system-dev libode-dev
   python3 python3-matplotlib python3-numpy
+  python3-dev pybind11-dev python3-pytest   # python/: the merge_bench module and its pytest tests
   slurm-wlm munge   # experiments/slurm/ and its single-node cluster test
   clang-14 libclang-rt-14-dev ninja-build   # scripts/run_hardening.sh: ASan+UBSan and libFuzzer
   # examples/latex/paper.tex (IEEEtran) and its test: pdflatex, booktabs, Times; pdffonts, pdfinfo
