@@ -211,16 +211,18 @@ PYBIND11_MODULE(_core, m) {
            [](EnvCore& env, int steps, double a, double dtheta) {
              // The same work as Env.step without Python (the step benchmark's reference): apply,
              // simulate one control period, reward, encode the observation; reset at the end.
-             py::gil_scoped_release release;
-             const auto start = std::chrono::steady_clock::now();
+             double seconds = 0.0;
              double sink = 0.0;
-             for (int i = 0; i < steps; ++i) {
-               if (env.done()) env.Reset(env.seed(), env.run());
-               const EnvCore::StepResult result = env.Step({a, dtheta});
-               sink += result.reward + result.observation.ego[0];
+             {
+               py::gil_scoped_release release;
+               const auto start = std::chrono::steady_clock::now();
+               for (int i = 0; i < steps; ++i) {
+                 if (env.done()) env.Reset(env.seed(), env.run());
+                 const EnvCore::StepResult result = env.Step({a, dtheta});
+                 sink += result.reward + result.observation.ego[0];
+               }
+               seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
              }
-             const double seconds =
-                 std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
              return py::make_tuple(seconds, sink);
            },
            py::arg("steps"), py::arg("a"), py::arg("dtheta"))

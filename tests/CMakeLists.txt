@@ -25,3 +25,16 @@ merge_add_test_dir(fuzz merge::experiments fmt::fmt)
 if(MERGE_BUILD_FUZZERS)
   add_subdirectory(fuzz)
 endif()
+
+# The merge_bench Python module and the python planner type (issue 21): pytest, one ctest entry
+# per test file, against this build's package and run_experiment.
+if(MERGE_BUILD_PYTHON)
+  file(GLOB python_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/python/test_*.py)
+  foreach(test_file IN LISTS python_tests)
+    get_filename_component(test_name ${test_file} NAME_WE)
+    add_test(NAME python.${test_name}
+             COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${test_file})
+    set_tests_properties(python.${test_name} PROPERTIES TIMEOUT 600
+      ENVIRONMENT "PYTHONPATH=${MERGE_PYTHON_PACKAGE_DIR};MERGE_BUILD_DIR=${CMAKE_BINARY_DIR}")
+  endforeach()
+endif()

@@ -16,6 +16,7 @@
 #include "models/vehicle_models.h"
 #include "planners/planner.h"
 #include "planners/registry.h"
+#include "tests/common/planner_test_params.h"
 #include "scenarios/yaml_fields.h"
 #include "tests/common/on_ramp.h"
 
@@ -125,7 +126,7 @@ void ExpectSameControls(const std::vector<EgoControl>& a, const std::vector<EgoC
 class PlannerConformanceTest : public ::testing::TestWithParam<PlannerRegistration> {
  protected:
   std::unique_ptr<Planner> Create() const {
-    std::unique_ptr<Planner> planner = GetParam().factory(yaml::RawNode{});
+    std::unique_ptr<Planner> planner = GetParam().factory(PlannerTestParams(GetParam().type));
     EXPECT_NE(planner, nullptr);
     return planner;
   }
@@ -139,7 +140,14 @@ TEST_P(PlannerConformanceTest, CreatesWithDefaultParamsUnderItsRegistryName) {
   EXPECT_EQ(planner->type(), GetParam().type);
   EXPECT_FALSE(GetParam().description.empty());
   // The same through the registry's entry point.
-  EXPECT_EQ(CreatePlanner(GetParam().type, yaml::RawNode{})->type(), GetParam().type);
+  EXPECT_EQ(CreatePlanner(GetParam().type, PlannerTestParams(GetParam().type))->type(),
+            GetParam().type);
+  // Every type but python has a default for every param; python needs its class.
+  if (GetParam().type == "python") {
+    EXPECT_THROW(CreatePlanner(GetParam().type, yaml::RawNode{}), yaml::YamlError);
+  } else {
+    EXPECT_EQ(CreatePlanner(GetParam().type, yaml::RawNode{})->type(), GetParam().type);
+  }
 }
 
 TEST_P(PlannerConformanceTest, PlansFiniteControlsWithStatusOkWithinAGenerousBudget) {
