@@ -56,9 +56,14 @@ void WritePlanTrace(const SimulationTrace& trace, const std::filesystem::path& f
       if (std::find(keys.begin(), keys.end(), key) == keys.end()) keys.push_back(key);
     }
   }
+  // A planner's error message (the call that ended the run as planner_error) in a last column,
+  // present only when some call has one.
+  const bool messages = std::any_of(trace.plan_calls.begin(), trace.plan_calls.end(),
+                                    [](const PlanCall& call) { return !call.message.empty(); });
   std::ofstream out(file);
   out << "t,plan_ms,budget_ms,status,clamped,safety_override,requested_a,requested_dtheta";
   for (const std::string& key : keys) out << ',' << CsvField(key);
+  if (messages) out << ",message";
   out << '\n';
   for (const PlanCall& call : trace.plan_calls) {
     const char* status = call.status == PlanCallStatus::kOk        ? "ok"
@@ -71,6 +76,7 @@ void WritePlanTrace(const SimulationTrace& trace, const std::filesystem::path& f
       const auto it = call.stats.find(key);
       out << ',' << (it == call.stats.end() ? std::string() : Num(it->second));
     }
+    if (messages) out << ',' << CsvField(call.message);
     out << '\n';
   }
 }

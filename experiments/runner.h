@@ -11,7 +11,8 @@
 //  - traces/<scenario>/ with write_traces: lanes.csv (lane boundary polylines: lane, boundary
 //    left|right, x, y), others.csv (the replayed vehicles at every step), recorded_ego.csv (the
 //    replaced human vehicle), and per run <stem>_run<k>.csv (ego per step),
-//    <stem>_run<k>_plan.csv (planning calls) and, when the traffic is not replayed (so it differs
+//    <stem>_run<k>_plan.csv (planning calls; a last column `message` holds a planner error's
+//    message when a call has one) and, when the traffic is not replayed (so it differs
 //    from run to run), <stem>_run<k>_others.csv; stem = TraceStem(variant).
 //
 // Parallel runs (--jobs, TBB): each run is one task on one thread (a planner's own code stays

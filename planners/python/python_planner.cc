@@ -87,6 +87,7 @@ class PythonPlanner final : public Planner {
 
  protected:
   void DoReset(std::uint64_t seed, const ScenarioContext& context) override {
+    reset_error_.clear();
     py::gil_scoped_acquire gil;
     try {
       const py::module_ planner_module = py::module_::import("merge_bench.planner");
@@ -110,11 +111,15 @@ class PythonPlanner final : public Planner {
       budget_class_.Set(planner_module.attr("Budget"));
       instance_.get().attr("reset")(py::int_(seed), python_context);
     } catch (const py::error_already_set& error) {
-      throw std::runtime_error("python planner reset: " + Describe(error));
+      // Not thrown here: the runner has no row for a run whose Reset throws. The run's first
+      // call reports it, so the run is a planner_error row with Python's message.
+      reset_error_ = "python planner reset: " + Describe(error);
+      instance_.Set(py::object());
     }
   }
 
   PlanResult DoPlan(const Observation& observation, const PlanningBudget& budget) override {
+    if (!reset_error_.empty()) throw std::runtime_error(reset_error_);
     const ObservationFeatures features = EncodeObservation(observation, features_);
     const auto wait_start = std::chrono::steady_clock::now();
     py::gil_scoped_acquire gil;
@@ -156,6 +161,7 @@ class PythonPlanner final : public Planner {
   PyRef params_dict_;
   PyRef instance_;
   PyRef budget_class_;
+  std::string reset_error_;  // what the last Reset raised ("" if nothing)
 };
 
 }  // namespace

@@ -66,3 +66,11 @@ class StrictParamsPlanner(merge_bench.Planner):
 
     def plan(self, observation, budget):
         return self.params["gain"], 0.0
+
+
+class RaisingResetPlanner(merge_bench.Planner):
+    def reset(self, seed, context):
+        raise KeyError("no map for this scenario")
+
+    def plan(self, observation, budget):
+        return 0.0, 0.0

@@ -79,6 +79,7 @@ def test_python_planner_rows_in_runs_and_summary(tmp_path):
     ("RaisingPlanner", "the planner gave up at t = 2"),
     ("WrongShapePlanner", "shape (3,)"),
     ("NanPlanner", "two finite numbers"),
+    ("RaisingResetPlanner", "no map for this scenario"),
 ])
 @pytest.mark.parametrize("isolate", [False, True])
 def test_misbehaving_python_planner_is_a_planner_error_row(tmp_path, cls, message, isolate):
@@ -87,8 +88,10 @@ def test_misbehaving_python_planner_is_a_planner_error_row(tmp_path, cls, messag
     run_experiment(config, out, *(["--isolate"] if isolate else []))
     (row,) = rows(out)
     assert row["outcome"] == "planner_error"
-    plan = (out / "traces" / "scenario1_early_merge" / "bad_run000_plan.csv").read_text()
-    assert "error" in plan
+    with open(out / "traces" / "scenario1_early_merge" / "bad_run000_plan.csv") as f:
+        calls = list(csv.DictReader(f))
+    assert calls[-1]["status"] == "error"
+    assert message in calls[-1]["message"]
     failures = (out / "failures.md").read_text()
     assert "planner_error" in failures
 
