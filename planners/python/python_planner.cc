@@ -93,10 +93,6 @@ class PythonPlanner final : public Planner {
       const py::module_ planner_module = py::module_::import("merge_bench.planner");
       // A fresh instance per run: nothing a planner keeps leaks into the next run.
       instance_.Set(class_.get()(params_dict_.get()));
-      py::dict limits;
-      limits["a_min"] = context.limits.a_min;
-      limits["a_max"] = context.limits.a_max;
-      limits["dtheta_max"] = context.limits.dtheta_max;
       const py::object python_context = planner_module.attr("Context")(
           py::arg("scenario_name") = context.scenario_name,
           py::arg("target_lane") = context.target_lane,
