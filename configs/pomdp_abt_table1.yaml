@@ -48,6 +48,8 @@ planners:
         keep_target_lane: true     # ours: no lane change out of the target lane once in it
         brake_mps2: -4             # ours: one more action, -4 m/s^2 straight ahead (paper: none, 0)
         brake_from_mps2: 2         # ours: legal where a stop before the lane's end needs > 2 m/s^2
+        brake_for_leader: false    # ours, off: also legal where closing in on a leader needs > 2 m/s^2
+        dtheta_reference_speed_mps: 12.5   # ours: offsets scaled by 12.5 / v below 12.5 m/s (paper: 0)
       reward:
         R_crash: 1000000
         R_acc: 100
@@ -73,6 +75,15 @@ planners:
         clip_desired_gap: false    # the paper's IDM form
         v_des_from_speed: true     # ours: each driver's v_des is its measured speed (paper: 27.8)
         v_des_floor_mps: 1         # ours: ... at least this
+      yielding:                    # ours, off: the model's followers yield to a signalling ego
+        enabled: false
+        probability: 1
+        yield_decel_mps2: {mean: 1.5, sd: 0.5, min: 0.5, max: 3}
+        yield_range_m: 50
+        yield_max_speed_difference_mps: 5
+        nose_in_offset_m: 0.3
+        nose_in_heading_deg: 0.5
+        zipper_zone_m: 50
       Sigma: {v_des_variance: 9, accel_variance: 0.04}     # Table 1: diag(9, 0.04)
       Q: {position_variance: 0, velocity_variance: 0}       # Table 1: 0
       R: {position_variance: 0.01, velocity_variance: 0.01, heading_variance: 0}

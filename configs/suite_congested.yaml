@@ -45,6 +45,12 @@ planners:
   - name: pomdp_abt
     label: POMDP-ABT
     type: pomdp_abt
+  - name: pomdp_abt_congestion   # issue 22's model for congestion: all three additions below
+    label: POMDP-ABT (congestion)
+    type: pomdp_abt
+    params:
+      actions: {dtheta_reference_speed_mps: 20, brake_for_leader: true}
+      yielding: {enabled: true}
   - name: mpc
     label: MPC
     type: mpc
@@ -52,6 +58,22 @@ planners:
   - name: ompl_sst
     label: OMPL SST
     type: ompl_sst
+  - name: pomdp_abt_paper_dtheta       # Table 1's heading offsets at every speed
+    type: pomdp_abt
+    params:
+      actions: {dtheta_reference_speed_mps: 0}
+  - name: pomdp_abt_dtheta_ref_20      # offsets scaled below 20 m/s instead of 12.5 m/s
+    type: pomdp_abt
+    params:
+      actions: {dtheta_reference_speed_mps: 20}
+  - name: pomdp_abt_brake_for_leader   # the brake action also for a leader it closes in on
+    type: pomdp_abt
+    params:
+      actions: {brake_for_leader: true}
+  - name: pomdp_abt_yielding           # the model's followers yield to a signalling ego
+    type: pomdp_abt
+    params:
+      yielding: {enabled: true}
   - name: pomdp_abt_no_brake_action
     type: pomdp_abt
     params:
@@ -63,7 +85,7 @@ planners:
   - name: pomdp_abt_before_issue22
     type: pomdp_abt
     params:
-      actions: {brake_mps2: 0}
+      actions: {brake_mps2: 0, dtheta_reference_speed_mps: 0}
       reward: {lane_end_stop: false}
   - name: pomdp_abt_v_des_floor_8      # a stopped vehicle's IDM v_des at least 8 m/s
     type: pomdp_abt

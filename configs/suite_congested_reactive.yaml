@@ -44,6 +44,12 @@ planners:
   - name: pomdp_abt
     label: POMDP-ABT
     type: pomdp_abt
+  - name: pomdp_abt_congestion   # issue 22's model for congestion: all three additions below
+    label: POMDP-ABT (congestion)
+    type: pomdp_abt
+    params:
+      actions: {dtheta_reference_speed_mps: 20, brake_for_leader: true}
+      yielding: {enabled: true}
   - name: mpc
     label: MPC
     type: mpc
@@ -51,3 +57,19 @@ planners:
   - name: ompl_sst
     label: OMPL SST
     type: ompl_sst
+  - name: pomdp_abt_paper_dtheta       # Table 1's heading offsets at every speed
+    type: pomdp_abt
+    params:
+      actions: {dtheta_reference_speed_mps: 0}
+  - name: pomdp_abt_dtheta_ref_20      # offsets scaled below 20 m/s instead of 12.5 m/s
+    type: pomdp_abt
+    params:
+      actions: {dtheta_reference_speed_mps: 20}
+  - name: pomdp_abt_brake_for_leader   # the brake action also for a leader it closes in on
+    type: pomdp_abt
+    params:
+      actions: {brake_for_leader: true}
+  - name: pomdp_abt_yielding           # the model's followers yield to a signalling ego
+    type: pomdp_abt
+    params:
+      yielding: {enabled: true}

@@ -214,15 +214,7 @@ struct TrafficSettings {
     a->Visit("usable_lane_width_m", &usable_lane_width, yaml::Positive());
     a->Visit("yielding", &yielding);
     a->Visit("yield_decel_mps2", &yield_decel);
-    a->Visit("yield_range_m", &yielding_params.yield_range, yaml::NonNegative());
-    a->Visit("yield_max_speed_difference_mps", &yielding_params.max_speed_difference,
-             yaml::NonNegative());
-    a->Visit("nose_in_offset_m", &yielding_params.nose_in_offset, yaml::NonNegative());
-    // Given in degrees, stored in radians (FormatDegrees maps back exactly).
-    double nose_in_deg = std::stod(yaml::FormatDegrees(yielding_params.nose_in_heading));
-    a->Visit("nose_in_heading_deg", &nose_in_deg, yaml::InRange{0.0, 45.0});
-    yielding_params.nose_in_heading = yaml::DegreesToRadians(nose_in_deg);
-    a->Visit("zipper_zone_m", &yielding_params.zipper_zone, yaml::NonNegative());
+    yielding_params.SerializeFields(a);
   }
 };
 

@@ -11,15 +11,19 @@ bool MergerSignals(const MergerView& merger, const YieldingSettings& settings) {
          merger.to_lane_end <= settings.zipper_zone;
 }
 
-double YieldAcceleration(double v, const IdmParams& idm, double yield_decel,
-                         const MergerView& merger, const YieldingSettings& settings) {
-  constexpr double kNone = std::numeric_limits<double>::infinity();
-  if (merger.gap < 0.0 || merger.gap > settings.yield_range) return kNone;
-  if (v - merger.v > settings.max_speed_difference) return kNone;
-  if (!MergerSignals(merger, settings)) return kNone;
+bool Yields(double v, double yield_decel, const MergerView& merger,
+            const YieldingSettings& settings) {
+  if (merger.gap < 0.0 || merger.gap > settings.yield_range) return false;
+  if (v - merger.v > settings.max_speed_difference) return false;
+  if (!MergerSignals(merger, settings)) return false;
   // Kinematically, shedding the speed difference within the gap needs dv^2 / (2 gap).
   const double dv = v - merger.v;
-  if (dv > 0.0 && dv * dv > 2.0 * yield_decel * merger.gap) return kNone;
+  return !(dv > 0.0 && dv * dv > 2.0 * yield_decel * merger.gap);
+}
+
+double YieldAcceleration(double v, const IdmParams& idm, double yield_decel,
+                         const MergerView& merger, const YieldingSettings& settings) {
+  if (!Yields(v, yield_decel, merger, settings)) return std::numeric_limits<double>::infinity();
   return std::max(IdmAcceleration(v, merger.v, merger.gap, idm), -yield_decel);
 }
 

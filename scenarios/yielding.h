@@ -21,7 +21,10 @@
 // yield; a merger standing at the lane's end 10 m ahead of a driver at 25 m/s would ask for
 // 31 m/s^2, and nobody yields.
 
+#include <string>
+
 #include "models/idm.h"
+#include "scenarios/yaml_fields.h"
 
 namespace merge {
 
@@ -31,6 +34,20 @@ struct YieldingSettings {
   double nose_in_offset = 0.3;              ///< [m], key nose_in_offset_m
   double nose_in_heading = 0.5 * 3.14159265358979323846 / 180.0;  ///< [rad], key nose_in_heading_deg
   double zipper_zone = 50.0;                ///< [m] before the merger's lane end, key zipper_zone_m
+
+  /// The keys above, in the mapping of whoever owns these settings (the traffic settings, the
+  /// pomdp_abt planner's `yielding`). The heading is given in degrees, stored in radians.
+  template <typename Archive>
+  void SerializeFields(Archive* a) {
+    a->Visit("yield_range_m", &yield_range, yaml::NonNegative());
+    a->Visit("yield_max_speed_difference_mps", &max_speed_difference, yaml::NonNegative());
+    a->Visit("nose_in_offset_m", &nose_in_offset, yaml::NonNegative());
+    // FormatDegrees maps back exactly, so writing and reading again is lossless.
+    double nose_in_deg = std::stod(yaml::FormatDegrees(nose_in_heading));
+    a->Visit("nose_in_heading_deg", &nose_in_deg, yaml::InRange{0.0, 45.0});
+    nose_in_heading = yaml::DegreesToRadians(nose_in_deg);
+    a->Visit("zipper_zone_m", &zipper_zone, yaml::NonNegative());
+  }
 };
 
 /// A merger on the acceleration lane as the driver behind it sees it.
@@ -45,6 +62,12 @@ struct MergerView {
 
 /// Whether the merger signals (noses in, changes lanes, or is in the zipper zone).
 bool MergerSignals(const MergerView& merger, const YieldingSettings& settings);
+
+/// Whether a driver at speed v yields to `merger` at yield_decel [m/s^2 > 0]: the merger signals,
+/// is in range ahead, not too slow, and the speed difference can be shed within the gap. The
+/// POMDP planner's prediction of yielding followers (planners/pomdp_abt) uses the same test.
+bool Yields(double v, double yield_decel, const MergerView& merger,
+            const YieldingSettings& settings);
 
 /// The acceleration of a driver at speed v with IDM `idm` who yields to `merger`, or +infinity
 /// when it does not (the merger does not signal, is out of range, too slow, or the speed

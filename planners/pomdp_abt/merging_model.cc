@@ -68,6 +68,7 @@ MergingModel::MergingModel(const Road& road, int target_lane, double dt, double 
   idm_ = FastIdm(idm);
 
   // Actions, clamped to what the vehicle executes.
+  dtheta_limit_ = limits.dtheta_max;
   for (double a : params_.actions.accelerations) {
     for (double dtheta : params_.actions.dthetas) {
       Action action;
@@ -85,7 +86,10 @@ MergingModel::MergingModel(const Road& road, int target_lane, double dt, double 
     brake_action_ = static_cast<int>(actions_.size());
     actions_.push_back(brake);
   }
-  for (const Action& action : actions_) max_braking_ = std::max(max_braking_, -action.a);
+  for (const Action& action : actions_) {
+    max_braking_ = std::max(max_braking_, -action.a);
+    set_dthetas_.push_back(action.dtheta);
+  }
   if (!(sin_dtheta_max_ > 0.0)) {
     throw std::invalid_argument(
         "MergingModel: the action set needs a non-zero heading offset within the vehicle "
@@ -117,6 +121,17 @@ MergingModel::MergingModel(const Road& road, int target_lane, double dt, double 
   target_neighbours_.assign(static_cast<std::size_t>(road.num_lanes()), 0);
   for (const NeighborInterval& interval : road.neighbors(target_lane_)) {
     target_neighbours_[static_cast<std::size_t>(interval.neighbor)] = 1;
+  }
+  yield_side_.assign(static_cast<std::size_t>(road.num_lanes()), 0);
+  merge_deadline_.assign(static_cast<std::size_t>(road.num_lanes()), 0.0);
+  for (int lane = 0; lane < road.num_lanes(); ++lane) {
+    const auto k = static_cast<std::size_t>(lane);
+    if (!lane_ends_[k]) continue;
+    for (const NeighborInterval& interval : road.neighbors(lane)) {
+      if (interval.neighbor != target_lane_ || !interval.change_allowed) continue;
+      yield_side_[k] = interval.side == Side::kLeft ? 1 : -1;
+      merge_deadline_[k] = std::max(merge_deadline_[k], interval.to_p);
+    }
   }
 }
 
@@ -287,6 +302,7 @@ void MergingModel::SetMeasurement(const MergeMeasurement& measurement, int time)
 void MergingModel::SetRoot(const EgoState& ego, double dtheta, int time) {
   root_ego_ = Ego{ego.p, ego.d, ego.v, dtheta, ego.lane};
   root_time_ = time;
+  if (params_.actions.dtheta_reference_speed > 0.0) ScaleActions(ego.v);
 }
 
 MergingModel::Observation MergingModel::MakeObservation(const MergeMeasurement& measurement) const {
@@ -355,6 +371,12 @@ void MergingModel::SampleFromMeasurement(abt::Rng& rng, State& state) const {
     state.v[k] = static_cast<float>(std::max(0.0, v));
     state.lane[k] = static_cast<std::int8_t>(h.lane);
     state.order[k] = static_cast<std::uint8_t>(i);
+    state.yield_decel[k] = 0.0f;
+    if (params_.yielding.enabled && rng.Uniform01() < params_.yielding.probability) {
+      const ClampedNormalDistribution& decel = params_.yielding.decel;
+      state.yield_decel[k] = static_cast<float>(
+          std::clamp(decel.mean + decel.sd * rng.Gaussian(), decel.min, decel.max));
+    }
   }
   SortOrder(state);
 }
@@ -402,9 +424,27 @@ void MergingModel::StepEgoOf(const Ego& ego, const Action& action, State* next,
   }
 }
 
-void MergingModel::StepOthers(const Ego& ego, const State& state, abt::Rng& rng,
-                              State& next) const {
+void MergingModel::StepOthers(const Ego& ego, double action_dtheta, const State& state,
+                              abt::Rng& rng, State& next) const {
   const int n = num_vehicles_;
+  // The ego as a merger the target lane's drivers may yield to: it signals (yielding.h) from a
+  // lane that ends next to the target lane. Its position on the target lane is mapped once.
+  const YieldingSettings& yielding = params_.yielding.conditions;
+  MergerView merger;
+  bool ego_signals = false;
+  double ego_on_target = 0.0;
+  if (params_.yielding.enabled && ego.lane != target_lane_) {
+    const auto k = static_cast<std::size_t>(ego.lane);
+    const int side = yield_side_[k];
+    if (side != 0) {
+      merger.v = ego.v;
+      merger.toward_offset = side * ego.d;
+      merger.toward_heading = std::max(side * ego.dtheta, side * action_dtheta);
+      merger.to_lane_end = merge_deadline_[k] - (ego.p + 0.5 * ego_length_);
+      ego_signals = MergerSignals(merger, yielding);
+      if (ego_signals) ego_on_target = tables_.Map(ego.lane, ego.p, ego.d, target_lane_).p;
+    }
+  }
   for (int j = 0; j < n; ++j) {
     const std::uint8_t i = state.order[static_cast<std::size_t>(j)];
     const int lane = state.lane[i];
@@ -431,7 +471,17 @@ void MergingModel::StepOthers(const Ego& ego, const State& state, abt::Rng& rng,
     // eq. IDM with [omega1, omega2] ~ N(0, Sigma)
     const double omega1 = sigma_v_des_ > 0.0 ? sigma_v_des_ * rng.Gaussian() : 0.0;
     const double omega2 = sigma_accel_ > 0.0 ? sigma_accel_ * rng.Gaussian() : 0.0;
-    const double a = idm_.Acceleration(v, v_lead, gap, v_des_[i], omega1, omega2);
+    double a = idm_.Acceleration(v, v_lead, gap, v_des_[i], omega1, omega2);
+    // A driver of the target lane who yields to the ego also follows it (yielding.h).
+    if (ego_signals && lane == target_lane_ && state.yield_decel[i] > 0.0f) {
+      merger.gap = ego_on_target - p - half_length - 0.5 * ego_length_;
+      const double decel = state.yield_decel[i];
+      if (Yields(v, decel, merger, yielding)) {
+        a = std::min(a, std::max(idm_.Acceleration(v, ego.v, merger.gap, v_des_[i], omega1,
+                                                   omega2),
+                                 -decel));
+      }
+    }
     // eqs. modelNonEgoFirst..Last with [nu1, nu2] ~ N(0, Q)
     const double nu1 = sigma_q_p_ > 0.0 ? sigma_q_p_ * rng.Gaussian() : 0.0;
     const double nu2 = sigma_q_v_ > 0.0 ? sigma_q_v_ * rng.Gaussian() : 0.0;
@@ -440,6 +490,7 @@ void MergingModel::StepOthers(const Ego& ego, const State& state, abt::Rng& rng,
     next.v[i] = static_cast<float>(moved.v);
     next.lane[i] = static_cast<std::int8_t>(lane);
     next.order[static_cast<std::size_t>(j)] = i;
+    next.yield_decel[i] = state.yield_decel[i];
   }
   SortOrder(next);
 }
@@ -474,7 +525,7 @@ abt::StepResult MergingModel::Step(const State& state, int action_index, abt::Rn
   StepEgoOf(ego, action, &next, &motion);
   next.dtheta = action.dtheta;
   next.time = state.time + 1;
-  StepOthers(ego, state, rng, next);
+  StepOthers(ego, action.dtheta, state, rng, next);
   observation.kind = updating_ ? ObservationKind::kUpdate : ObservationKind::kSearch;
   // With one observation edge per action node (search threshold .inf) a search observation is
   // never read (ObservationDistance returns 0 for two search observations without looking at
@@ -532,6 +583,25 @@ bool MergingModel::CannotStop(const Ego& ego, double braking) const {
   if (!std::isfinite(limit)) return false;
   if (braking <= 0.0) return ego.p > limit;
   return ego.p + ego.v * ego.v / (2.0 * braking) > limit;
+}
+
+bool MergingModel::LeaderNeedsBraking(const Ego& ego, const State& state, double braking) const {
+  // The nearest vehicle ahead in the ego's lane, and the deceleration that sheds the closing
+  // speed within the bumper gap (the same kinematics as the lane end's).
+  double gap = kInf;
+  double v_lead = 0.0;
+  for (int i = 0; i < num_vehicles_; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    if (state.lane[k] != ego.lane || !(state.p[k] > ego.p)) continue;
+    const double g = state.p[k] - ego.p - 0.5 * (lengths_[k] + ego_length_);
+    if (g < gap) {
+      gap = g;
+      v_lead = state.v[k];
+    }
+  }
+  if (!std::isfinite(gap) || !(ego.v > v_lead)) return false;
+  const double dv = ego.v - v_lead;
+  return dv * dv > 2.0 * braking * std::max(gap, 0.0);
 }
 
 bool MergingModel::CollidesAt(const Ego& ego, double dtheta, const State& state) const {
@@ -753,12 +823,29 @@ bool MergingModel::IsActionAllowed(const State& state, int action) {
   if (action == brake_action_) {
     // An emergency action: only where stopping before the end of the ego's lane needs more
     // than a comfortable deceleration (elsewhere the paper's 35 actions, unchanged).
-    return CannotStop(StartEgo(state), params_.actions.brake_from);
+    const Ego ego = StartEgo(state);
+    return CannotStop(ego, params_.actions.brake_from) ||
+           (params_.actions.brake_for_leader &&
+            LeaderNeedsBraking(ego, state, params_.actions.brake_from));
   }
   if (!params_.actions.keep_target_lane) return true;
   const Ego ego = StartEgo(state);
   if (ego.lane != target_lane_) return true;
   return StaysInTargetLane(ego, actions_[static_cast<std::size_t>(action)]);
+}
+
+void MergingModel::ScaleActions(double v) {
+  // At and above the reference speed (or without one) the set's own offsets.
+  const double v_ref = params_.actions.dtheta_reference_speed;
+  const double scale = v < v_ref ? v_ref / std::max(v, kHeuristicMinSpeed) : 1.0;
+  sin_dtheta_max_ = 0.0;
+  for (std::size_t i = 0; i < actions_.size(); ++i) {
+    Action& action = actions_[i];
+    action.dtheta = std::clamp(set_dthetas_[i] * scale, -dtheta_limit_, dtheta_limit_);
+    action.cos_dtheta = std::cos(action.dtheta);
+    action.sin_dtheta = std::sin(action.dtheta);
+    sin_dtheta_max_ = std::max(sin_dtheta_max_, std::abs(action.sin_dtheta));
+  }
 }
 
 }  // namespace merge

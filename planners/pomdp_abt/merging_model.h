@@ -18,7 +18,13 @@
 // {-2, -1, -0.5, 0, 0.5, 1, 2} deg), index = i_a * |dthetas| + i_dtheta; each is clamped to the
 // vehicle limits so the model steps what the vehicle executes. With actions.keep_target_lane
 // (default; not in the paper, see pomdp_abt_params.h) IsActionAllowed admits, once the ego is in
-// the target lane, only actions whose ego step keeps its centre inside that lane.
+// the target lane, only actions whose ego step keeps its centre inside that lane. With
+// actions.dtheta_reference_speed_mps > 0 (issue 22, not in the paper) the set's heading offsets
+// are scaled by v_ref / v when the root's ego speed v is below v_ref, up to the vehicle's limit
+// (SetRoot): the whole search of a planning call, the heuristic's Delta theta_max and the
+// executed control use the scaled set. Scaled per call and not per state: per state, braking
+// would have made the offsets grow within an episode, and a stop before a jammed lane's end
+// looked worse than driving on into the queue.
 //
 // Transition (Dynamics Model), one step of dt = the planning period (Table 1: 1 s):
 //  - ego: the Frenet point model with lane change, eqs. p_hat, d_hat, modelEgoFirst..Last, exactly
@@ -32,6 +38,12 @@
 //    ahead of it in its own lane (by p); the ego is its leader when the ego is in that lane (mu_0 =
 //    mu_i) ahead of it and nearer than that vehicle. Gaps are bumper to bumper (centre distance
 //    minus half lengths).
+//
+//    With yielding.enabled (issue 22, not in the paper; pomdp_abt_params.h) a vehicle of the
+//    target lane behind the ego, while the ego is in a lane next to it that ends, also follows the
+//    ego when it yields to it (scenarios/yielding.h's test, the ego's held and chosen heading
+//    offsets as its signal), braking at most at the vehicle's yield deceleration, which each
+//    particle draws per vehicle (0: the driver does not yield).
 //
 // Observation (Observation Model, eq. measurement_model): z_i = [phi_mu(p_i), v_i psi_mu(p_i),
 // psi_mu(p_i)] + zeta, zeta ~ N(0, R), of every other vehicle, generated from the next state.
@@ -238,6 +250,8 @@ class MergingModel {
     std::array<float, kMaxVehicles> v{};  ///< speeds [m/s]
     std::array<std::int8_t, kMaxVehicles> lane{};
     std::array<std::uint8_t, kMaxVehicles> order{};  ///< indices sorted by (lane, p)
+    /// Each vehicle's yield deceleration [m/s^2], 0: it does not yield (yielding.enabled only).
+    std::array<float, kMaxVehicles> yield_decel{};
   };
   /// The measured positions and velocities of the model's vehicles (index as in the state).
   /// Where an observation comes from (see "Observation mapping").
@@ -280,7 +294,8 @@ class MergingModel {
   /// The measurement new particles are sampled from (SampleInitialState, MakeParticles), with
   /// their time index.
   void SetMeasurement(const MergeMeasurement& measurement, int time);
-  /// The exact ego of the current root (see "Belief and ego") and the root's time index.
+  /// The exact ego of the current root (see "Belief and ego") and the root's time index; with
+  /// actions.dtheta_reference_speed_mps, scales the action set for the ego's speed.
   void SetRoot(const EgoState& ego, double dtheta, int time);
   int root_time() const { return root_time_; }
   /// Brackets Solver::Update: observations generated in between are compared with the real one
@@ -354,11 +369,17 @@ class MergingModel {
   struct EgoMotion {
     double p_hat = 0.0, d_hat = 0.0;
   };
+  /// The action set's heading offsets for the root's ego speed v (actions.
+  /// dtheta_reference_speed_mps), and the heuristic's sin(Delta theta_max) with them.
+  void ScaleActions(double v);
   double RewardOf(const Ego& ego, const Action& action, bool crashed) const;
   bool OutOfBounds(const Ego& ego, double dtheta) const;
   /// In a lane that ends (not the target lane), the ego cannot stop before its stop point
   /// braking at `braking` [m/s^2] (reward.lane_end_stop, the brake action's legality).
   bool CannotStop(const Ego& ego, double braking) const;
+  /// The closing speed on the nearest vehicle ahead in the ego's lane cannot be shed within the
+  /// gap braking at `braking` [m/s^2] (actions.brake_for_leader, the brake action's legality).
+  bool LeaderNeedsBraking(const Ego& ego, const State& state, double braking) const;
   bool CollidesAt(const Ego& ego, double dtheta, const State& state) const;
   bool CollidesDuring(const Ego& ego, const EgoMotion& motion, double dtheta, const State& state,
                       const State& next, const Vec2* next_positions) const;
@@ -369,7 +390,10 @@ class MergingModel {
   void StepEgoOf(const Ego& ego, const Action& action, State* next, EgoMotion* motion) const;
   void SampleFromMeasurement(abt::Rng& rng, State& state) const;
   void SortOrder(State& state) const;
-  void StepOthers(const Ego& ego, const State& state, abt::Rng& rng, State& next) const;
+  /// The other vehicles' step; action_dtheta is the heading offset the ego holds during it
+  /// (a yielding follower sees the ego turn towards its lane).
+  void StepOthers(const Ego& ego, double action_dtheta, const State& state, abt::Rng& rng,
+                  State& next) const;
   // positions[i], headings[i]: phi and psi of vehicle i of `state`.
   // D(a, b), allowed to stop once it exceeds bound.
   double MeasuredDistance(const Observation& a, const Observation& b, double bound) const;
@@ -386,6 +410,8 @@ class MergingModel {
   FastIdm idm_;
   std::vector<Action> actions_;
   double sin_dtheta_max_ = 0.0;
+  std::vector<double> set_dthetas_;  // each action's Delta theta as configured (clamped) [rad]
+  double dtheta_limit_ = 0.0;        // the vehicle's |Delta theta| limit [rad]
   double R_steer_ = 0.0;  // per rad^2
   // Standard deviations of the noise terms.
   double sigma_v_des_ = 0.0, sigma_accel_ = 0.0;
@@ -396,6 +422,11 @@ class MergingModel {
   double max_braking_ = 0.0;        // the action set's strongest deceleration (> 0) [m/s^2]
   int brake_action_ = -1;           // index of actions.brake_mps2's action, -1: none
   std::vector<char> target_neighbours_;  // per lane: a neighbour of the target lane
+  // Per lane that ends next to the target lane: +1 if the target lane is on its left (d > 0),
+  // -1 on its right, 0 otherwise; and where a change into the target lane is last allowed [m]
+  // (the yielding drivers' zipper zone is measured to it).
+  std::vector<int> yield_side_;
+  std::vector<double> merge_deadline_;
 
   // The vehicle set of the current belief.
   int num_vehicles_ = 0;

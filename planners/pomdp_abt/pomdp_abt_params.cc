@@ -87,6 +87,13 @@ bool PomdpAbtParams::IsValid(std::string* error) const {
   idm_params.d_min = idm.d_min;
   idm_params.v_des = idm.v_des;
   if (!idm_params.IsValid(&why)) return Fail(error, "idm: " + why);
+  if (!(yielding.probability >= 0.0 && yielding.probability <= 1.0)) {
+    return Fail(error, "yielding.probability must be in [0, 1]");
+  }
+  if (!yielding.decel.IsValid(&why)) return Fail(error, "yielding.yield_decel_mps2: " + why);
+  if (yielding.enabled && !(yielding.decel.min > 0.0)) {
+    return Fail(error, "yielding.yield_decel_mps2.min must be > 0");
+  }
   for (double value :
        {sigma.v_des_variance, sigma.accel_variance, q.position_variance, q.velocity_variance,
         r.position_variance, r.velocity_variance, r.heading_variance}) {

@@ -13,12 +13,16 @@
 //              threads: 1, episodes_include_reused: false}
 //     observation: {threshold_m: .inf, velocity_weight_s: 1, update_threshold_m: 2}
 //     actions: {a_mps2: [-1, -0.5, 0, 0.5, 1], dtheta_deg: [-2, -1, -0.5, 0, 0.5, 1, 2],
-//               keep_target_lane: true}
+//               keep_target_lane: true, brake_mps2: -4, brake_from_mps2: 2,
+//               dtheta_reference_speed_mps: 12.5, brake_for_leader: false}
 //     reward: {R_crash: 1e6, R_acc: 100, R_steer_per_deg2: 10, R_vel: 100, R_center: 500,
 //              R_cst: 1000, R_end: 10000, R_dist: 500, R_h: 100, v_des_mps: 27.8,
 //              min_time_left_s: 0.1, crash_substeps: 5, collision_margin_m: 0.3}
 //     idm: {a_max_mps2: 1, a_min_mps2: -1, tau_s: 1.5, delta: 4, d_min_m: 1, v_des_mps: 27.8,
-//           clip_desired_gap: false, v_des_from_speed: true}
+//           clip_desired_gap: false, v_des_from_speed: true, v_des_floor_mps: 1}
+//     yielding: {enabled: false, probability: 1, yield_decel_mps2: {mean: 1.5, sd: 0.5, min: 0.5,
+//                max: 3}, yield_range_m: 50, yield_max_speed_difference_mps: 5,
+//                nose_in_offset_m: 0.3, nose_in_heading_deg: 0.5, zipper_zone_m: 50}
 //     Sigma: {v_des_variance: 9, accel_variance: 0.04}
 //     Q: {position_variance: 0, velocity_variance: 0}
 //     R: {position_variance: 0.01, velocity_variance: 0.01, heading_variance: 0}
@@ -31,7 +35,9 @@
 #include <vector>
 
 #include "planners/pomdp_abt/solver/solver_params.h"
+#include "scenarios/traffic_model.h"
 #include "scenarios/yaml_fields.h"
+#include "scenarios/yielding.h"
 
 namespace merge {
 
@@ -137,10 +143,28 @@ struct PomdpAbtActionSettings {
   /// was legal 200 m before the end at 20 m/s and the planner braked hard to let a vehicle
   /// pass in scenario 3). Key brake_from_mps2.
   double brake_from = 2.0;
+  /// Not in the paper (issue 22; 0 gives its fixed offsets): below this ego speed [m/s] every
+  /// heading offset is scaled by dtheta_reference_speed / v, up to the vehicle's limit, so the
+  /// lateral speed v sin(Delta theta) does not fall with the speed. Table 1's largest offset,
+  /// 2 deg, moves the ego sideways at 0.87 m/s at 25 m/s but at 0.17 m/s at 5 m/s: 11 s to reach
+  /// the lane line of a 3.75 m lane, longer than the search looks ahead, so in stop-and-go the
+  /// planner crept along the acceleration lane without committing and stood at its end, where
+  /// a standing car cannot move sideways. Humans there steer at 10 deg and more. At and above
+  /// this speed the offsets are the set's (the paper's scenarios run above it). Key
+  /// dtheta_reference_speed_mps.
+  double dtheta_reference_speed = 12.5;
+  /// Not in the paper (issue 22; false: the brake action serves the lane's end only): the brake
+  /// action is also legal where the closing speed on the nearest vehicle ahead in the ego's lane
+  /// cannot be shed within the gap at brake_from_mps2. In stop-and-go a leader brakes from
+  /// 10 m/s to a stop within seconds, and the paper's -1 m/s^2 planned at 1 Hz ran into it.
+  /// Key brake_for_leader.
+  bool brake_for_leader = false;
 
   template <typename Archive>
   void Serialize(Archive* a) {
     a->Visit("keep_target_lane", &keep_target_lane);
+    a->Visit("dtheta_reference_speed_mps", &dtheta_reference_speed, yaml::NonNegative());
+    a->Visit("brake_for_leader", &brake_for_leader);
     a->Visit("brake_mps2", &brake, yaml::InRange{-20.0, 0.0});
     a->Visit("brake_from_mps2", &brake_from, yaml::Positive());
     a->Visit("a_mps2", &accelerations, yaml::NonEmpty());
@@ -256,6 +280,38 @@ struct PomdpAbtIdmSettings {
   }
 };
 
+/// Followers that yield to the ego (issue 22; not in the paper, whose IDM drivers follow only a
+/// leader in their own lane: enabled: false). In congestion a human merges into a gap that the
+/// follower opens by braking once the merger noses in; a model whose followers cannot do that
+/// predicts no gap ever opens, and the planner waits at the lane's end or forces its way in.
+/// With `enabled`, a modelled vehicle in the target lane behind the ego, while the ego is in a
+/// lane next to it that ends, yields as the reactive traffic's drivers do
+/// (scenarios/yielding.h, the same test and defaults): when the ego signals (noses in by
+/// nose_in_offset_m or nose_in_heading_deg towards the target lane, with the held or the chosen
+/// heading offset, or is within zipper_zone_m of where its lane ends), is within yield_range_m
+/// ahead, not more than yield_max_speed_difference_mps slower, and the speed difference can be
+/// shed within the gap at the driver's yield deceleration; then the driver's IDM also follows
+/// the ego, braking at most at that deceleration. Whether and how hard a driver yields is part of
+/// the hidden state: each particle draws, per vehicle, with `probability` a deceleration from
+/// yield_decel_mps2, else none (a driver who does not yield); the belief update's rejection
+/// sampling keeps the particles whose drivers brake as the measured ones do.
+struct PomdpAbtYieldingSettings {
+  bool enabled = false;
+  /// Share of drivers who yield at all [0, 1].
+  double probability = 1.0;
+  /// The yield deceleration of a yielding driver [m/s^2 > 0], key yield_decel_mps2 (the reactive
+  /// traffic's default distribution).
+  ClampedNormalDistribution decel{1.5, 0.5, 0.5, 3.0};
+  YieldingSettings conditions;  ///< keys yield_range_m ... zipper_zone_m
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit("enabled", &enabled);
+    a->Visit("probability", &probability, yaml::InRange{0.0, 1.0});
+    a->Visit("yield_decel_mps2", &decel);
+    conditions.SerializeFields(a);
+  }
+};
+
 /// Sigma = diag(v_des_variance, accel_variance): the IDM noise [omega1, omega2] (Table 1:
 /// diag(9, 0.04)).
 struct PomdpAbtSigmaSettings {
@@ -351,6 +407,7 @@ struct PomdpAbtParams {
   PomdpAbtActionSettings actions;
   PomdpAbtRewardSettings reward;
   PomdpAbtIdmSettings idm;
+  PomdpAbtYieldingSettings yielding;
   PomdpAbtSigmaSettings sigma;
   PomdpAbtQSettings q;
   PomdpAbtRSettings r;
@@ -364,6 +421,7 @@ struct PomdpAbtParams {
     a->Visit("actions", &actions);
     a->Visit("reward", &reward);
     a->Visit("idm", &idm);
+    a->Visit("yielding", &yielding);
     a->Visit("Sigma", &sigma);
     a->Visit("Q", &q);
     a->Visit("R", &r);

@@ -596,6 +596,91 @@ TEST_F(MergingModelTest, KeepTargetLaneAllowsOnlyActionsThatStayInIt) {
   EXPECT_TRUE(free->IsActionAllowed(s, ActionIndex(*free, 0.0, 2.0)));
 }
 
+TEST_F(MergingModelTest, HeadingOffsetsAreScaledBelowTheReferenceSpeedOfTheRoot) {
+  PomdpAbtParams params = Deterministic();
+  params.actions.dtheta_reference_speed = 12.5;
+  // At 5 m/s every offset is scaled by 12.5 / 5 = 2.5, up to the vehicle's 5 deg.
+  auto slow = MakeWith(params, Observe(road_, EgoState{100.0, 0.0, 5.0, 0}, {}));
+  slow->SetRoot(EgoState{100.0, 0.0, 5.0, 0}, 0.0, 0);
+  const double deg = kPi / 180.0;
+  const int half = ActionIndex(*Make(params), 0.0, 0.5);  // the index of (0, 0.5 deg)
+  EXPECT_NEAR(slow->action(half).dtheta, 1.25 * deg, 1e-12);
+  EXPECT_NEAR(slow->action(half + 1).dtheta, 2.5 * deg, 1e-12);   // 1 deg
+  EXPECT_NEAR(slow->action(half + 2).dtheta, 5.0 * deg, 1e-12);   // 2 deg, at the limit
+  EXPECT_NEAR(slow->action(half - 4).dtheta, -5.0 * deg, 1e-12);  // -2 deg
+  EXPECT_EQ(slow->action(half - 1).dtheta, 0.0);
+  EXPECT_NEAR(slow->action(half + 1).sin_dtheta, std::sin(2.5 * deg), 1e-12);
+  // The ego step moves sideways with the scaled offset.
+  MergingModel::State s;
+  s.p0 = 100.0;
+  s.v0 = 5.0;
+  s.lane0 = 0;
+  MergingModel::State next;
+  slow->StepEgo(s, slow->action(half + 1), &next);
+  EXPECT_NEAR(next.d0, 5.0 * std::sin(2.5 * deg), 1e-9);
+  // At and above the reference speed, and without one, Table 1's offsets.
+  slow->SetRoot(EgoState{100.0, 0.0, 12.5, 0}, 0.0, 0);
+  EXPECT_NEAR(slow->action(half + 1).dtheta, 1.0 * deg, 1e-12);
+  params.actions.dtheta_reference_speed = 0.0;
+  auto paper = MakeWith(params, Observe(road_, EgoState{100.0, 0.0, 5.0, 0}, {}));
+  paper->SetRoot(EgoState{100.0, 0.0, 5.0, 0}, 0.0, 0);
+  EXPECT_NEAR(paper->action(half + 1).dtheta, 1.0 * deg, 1e-12);
+}
+
+// The ego noses in from the merge lane at x = 150 (lane 1's p = 250) at 5 m/s; a driver in the
+// target lane 10 m behind it (x = 140) at 7 m/s. Without yielding the model's IDM driver ignores
+// the ego (it is not in its lane) and speeds up; with yielding it brakes at its yield
+// deceleration (1.5 m/s^2 here: sd 0).
+TEST_F(MergingModelTest, YieldingFollowersBrakeForAnEgoThatNosesIn) {
+  const auto follower_speed = [&](bool yielding, double ego_d, double probability) {
+    PomdpAbtParams params = Deterministic();
+    params.actions.dtheta_reference_speed = 0.0;
+    params.yielding.enabled = yielding;
+    params.yielding.probability = probability;
+    params.yielding.decel = {1.5, 0.0, 0.5, 3.0};
+    const Observation obs = Observe(road_, EgoState{150.0, ego_d, 5.0, 0},
+                                    {Vehicle(1, 140.0, 0.5 * kLaneWidth, 7.0)});
+    auto model = MakeWith(params, obs);
+    abt::Rng rng(3);
+    MergingModel::State s;
+    model->SampleInitialState(rng, s);
+    EXPECT_EQ(s.lane[0], 1);
+    EXPECT_EQ(s.yield_decel[0], yielding && probability > 0.0 ? 1.5f : 0.0f);
+    MergingModel::State next;
+    MergingModel::Observation z;
+    model->Step(s, ActionIndex(*model, 0.0, 0.0), rng, next, z);
+    return static_cast<double>(next.v[0]);
+  };
+  const double ignoring = follower_speed(false, 0.5, 1.0);
+  EXPECT_GT(ignoring, 7.5);                                  // IDM towards 27.8 m/s
+  EXPECT_NEAR(follower_speed(true, 0.5, 1.0), 5.5, 1e-5);    // 0.5 m towards it: yields
+  EXPECT_NEAR(follower_speed(true, 0.0, 1.0), ignoring, 1e-6);  // no signal, far from the end
+  EXPECT_NEAR(follower_speed(true, 0.5, 0.0), ignoring, 1e-6);  // a driver who never yields
+  EXPECT_NEAR(follower_speed(true, -0.5, 1.0), ignoring, 1e-6); // noses away from the lane
+}
+
+TEST_F(MergingModelTest, BrakeForLeaderMakesTheBrakeActionLegalWhenClosingInFast) {
+  // The ego in the target lane at 15 m/s; a standing vehicle 12 m ahead (bumper gap 7.45 m:
+  // shedding 15 m/s needs 15 m/s^2 there) or 100 m ahead (1.2 m/s^2).
+  for (const bool brake_for_leader : {false, true}) {
+    PomdpAbtParams params = Deterministic();
+    params.actions.brake_for_leader = brake_for_leader;
+    for (const double ahead : {12.0, 100.0}) {
+      const EgoState ego{250.0, 0.0, 15.0, 1};
+      const Observation obs =
+          Observe(road_, ego, {Vehicle(1, 150.0 + ahead, 0.5 * kLaneWidth, 0.0)});
+      auto model = MakeWith(params, obs);
+      abt::Rng rng(5);
+      MergingModel::State s;
+      model->SampleInitialState(rng, s);
+      const int brake = model->NumActions() - 1;
+      EXPECT_EQ(model->action(brake).a, -4.0);
+      EXPECT_EQ(model->IsActionAllowed(s, brake), brake_for_leader && ahead == 12.0)
+          << brake_for_leader << " " << ahead;
+    }
+  }
+}
+
 // ---- Parameters -------------------------------------------------------------------------------
 
 TEST(PomdpAbtParamsTest, DefaultsAreTable1) {
@@ -645,6 +730,19 @@ TEST(PomdpAbtParamsTest, ReadsEveryCoefficientFromYamlWithDegrees) {
   EXPECT_EQ(p.q.position_variance, 0.1);
   EXPECT_EQ(p.r.velocity_variance, 0.04);
   EXPECT_TRUE(p.IsValid());
+  const PomdpAbtParams y = yaml::LoadYamlString<PomdpAbtParams>(
+      "actions: {dtheta_reference_speed_mps: 20, brake_for_leader: true}\n"
+      "yielding: {enabled: true, probability: 0.5, yield_decel_mps2: {mean: 1, sd: 0, min: 0.5,"
+      " max: 2}, nose_in_heading_deg: 1, zipper_zone_m: 30}\n");
+  EXPECT_EQ(y.actions.dtheta_reference_speed, 20.0);
+  EXPECT_TRUE(y.actions.brake_for_leader);
+  EXPECT_TRUE(y.yielding.enabled);
+  EXPECT_EQ(y.yielding.probability, 0.5);
+  EXPECT_EQ(y.yielding.decel.mean, 1.0);
+  EXPECT_EQ(y.yielding.decel.max, 2.0);
+  EXPECT_NEAR(y.yielding.conditions.nose_in_heading, kPi / 180.0, 1e-15);
+  EXPECT_EQ(y.yielding.conditions.zipper_zone, 30.0);
+  EXPECT_TRUE(y.IsValid());
   // Written and read again: equal (degrees written as the text they were read from).
   const std::string text = yaml::SaveYamlString(p);
   EXPECT_NE(text.find("dtheta_deg: [-3, 0, 1.5]"), std::string::npos) << text;
@@ -667,6 +765,10 @@ TEST(PomdpAbtParamsTest, RejectsUnknownKeysAndBadValues) {
   EXPECT_THROW(yaml::LoadYamlString<PomdpAbtParams>("solver: {discount: 0}"), yaml::YamlError);
   EXPECT_THROW(yaml::LoadYamlString<PomdpAbtParams>("actions: {dtheta_deg: []}"), yaml::YamlError);
   EXPECT_THROW(yaml::LoadYamlString<PomdpAbtParams>("belief: {max_vehicles: 30}"), yaml::YamlError);
+  EXPECT_THROW(yaml::LoadYamlString<PomdpAbtParams>("yielding: {probability: 2}"), yaml::YamlError);
+  EXPECT_THROW(yaml::LoadYamlString<PomdpAbtParams>("yielding: {yield_decel: 1}"), yaml::YamlError);
+  EXPECT_THROW(yaml::LoadYamlString<PomdpAbtParams>("actions: {dtheta_reference_speed_mps: -1}"),
+               yaml::YamlError);
   PomdpAbtParams p;
   p.actions.dthetas = {0.0};
   EXPECT_FALSE(p.IsValid());
