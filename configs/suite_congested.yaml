@@ -1,12 +1,13 @@
 # The suite's congested regime on the dev split (issue 22): 36 stop-and-go merges, replayed
-# traffic, 1 run each, every planner and the pomdp_abt variants of issue 22 (each one change
-# from the defaults; the last three are model changes measured and not adopted).
+# traffic, 1 run each, every planner, pomdp_abt_congestion (the defaults plus the three additions
+# for congestion) and the pomdp_abt variants of issue 22 (each one change from the defaults; the
+# last three are model changes measured and not adopted).
 #
 #   build/experiments/run_experiment configs/suite_congested.yaml      # results/suite_congested/
 #
-# About 6 minutes on 2 cores. With `lane_end_guard: false` the simulator's last-resort check is
-# off (off-road runs instead of safety_overrides). configs/suite_congested_reactive.yaml runs the
-# same merges with reactive traffic.
+# Together with configs/suite_congested_reactive.yaml (the same merges with reactive traffic)
+# 5 min 53 s on 2 cores. With `lane_end_guard: false` the simulator's last-resort check is off
+# (off-road runs instead of safety_overrides).
 name: suite_congested
 seed: 1
 runs: 1
