@@ -38,6 +38,13 @@ if(MERGE_BUILD_PYTHON)
   find_package(pybind11 2.6 CONFIG REQUIRED)
   # Every library goes into the merge_bench extension module: position-independent code.
   set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+  # With -fPIC, GCC treats every exported function as interposable and inlines none of them
+  # into its callers in the same file (Lane::TableIndex into PositionFast, HeadingFast): the
+  # pomdp_abt model step was 13-15 % slower (pomdp_abt_benchmark). Nothing here is meant to be
+  # interposed.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    add_compile_options(-fno-semantic-interposition)
+  endif()
   # Where the merge_bench package is assembled in the build tree (PYTHONPATH=build/python).
   set(MERGE_PYTHON_PACKAGE_DIR ${CMAKE_BINARY_DIR}/python)
 endif()

@@ -371,11 +371,12 @@ void MergingModel::SampleFromMeasurement(abt::Rng& rng, State& state) const {
     state.v[k] = static_cast<float>(std::max(0.0, v));
     state.lane[k] = static_cast<std::int8_t>(h.lane);
     state.order[k] = static_cast<std::uint8_t>(i);
-    state.yield_decel[k] = 0.0f;
+    state.yield_decel[k] = 0;
     if (params_.yielding.enabled && rng.Uniform01() < params_.yielding.probability) {
       const ClampedNormalDistribution& decel = params_.yielding.decel;
-      state.yield_decel[k] = static_cast<float>(
-          std::clamp(decel.mean + decel.sd * rng.Gaussian(), decel.min, decel.max));
+      const double value = std::clamp(decel.mean + decel.sd * rng.Gaussian(), decel.min, decel.max);
+      state.yield_decel[k] =
+          static_cast<std::uint8_t>(std::clamp(std::lround(value / kYieldDecelUnit), 1L, 255L));
     }
   }
   SortOrder(state);
@@ -473,9 +474,9 @@ void MergingModel::StepOthers(const Ego& ego, double action_dtheta, const State&
     const double omega2 = sigma_accel_ > 0.0 ? sigma_accel_ * rng.Gaussian() : 0.0;
     double a = idm_.Acceleration(v, v_lead, gap, v_des_[i], omega1, omega2);
     // A driver of the target lane who yields to the ego also follows it (yielding.h).
-    if (ego_signals && lane == target_lane_ && state.yield_decel[i] > 0.0f) {
+    if (ego_signals && lane == target_lane_ && state.yield_decel[i] > 0) {
       merger.gap = ego_on_target - p - half_length - 0.5 * ego_length_;
-      const double decel = state.yield_decel[i];
+      const double decel = kYieldDecelUnit * state.yield_decel[i];
       if (Yields(v, decel, merger, yielding)) {
         a = std::min(a, std::max(idm_.Acceleration(v, ego.v, merger.gap, v_des_[i], omega1,
                                                    omega2),
@@ -490,7 +491,7 @@ void MergingModel::StepOthers(const Ego& ego, double action_dtheta, const State&
     next.v[i] = static_cast<float>(moved.v);
     next.lane[i] = static_cast<std::int8_t>(lane);
     next.order[static_cast<std::size_t>(j)] = i;
-    next.yield_decel[i] = state.yield_decel[i];
+    if (params_.yielding.enabled) next.yield_decel[i] = state.yield_decel[i];
   }
   SortOrder(next);
 }

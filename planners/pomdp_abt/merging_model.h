@@ -205,6 +205,8 @@ class FastIdm {
 
 /// Capacity of a state: the number of other vehicles the model can hold.
 inline constexpr int kMaxVehicles = 24;
+/// The unit of a state's yield decelerations [m/s^2] (at most 255 units).
+inline constexpr double kYieldDecelUnit = 0.05;
 /// Lane hypotheses kept per measured vehicle.
 inline constexpr int kMaxLaneHypotheses = 4;
 
@@ -250,8 +252,9 @@ class MergingModel {
     std::array<float, kMaxVehicles> v{};  ///< speeds [m/s]
     std::array<std::int8_t, kMaxVehicles> lane{};
     std::array<std::uint8_t, kMaxVehicles> order{};  ///< indices sorted by (lane, p)
-    /// Each vehicle's yield deceleration [m/s^2], 0: it does not yield (yielding.enabled only).
-    std::array<float, kMaxVehicles> yield_decel{};
+    /// Each vehicle's yield deceleration in units of kYieldDecelUnit, 0: it does not yield
+    /// (yielding.enabled only; one byte each, as particles are copied by value).
+    std::array<std::uint8_t, kMaxVehicles> yield_decel{};
   };
   /// The measured positions and velocities of the model's vehicles (index as in the state).
   /// Where an observation comes from (see "Observation mapping").

@@ -91,8 +91,8 @@ bool PomdpAbtParams::IsValid(std::string* error) const {
     return Fail(error, "yielding.probability must be in [0, 1]");
   }
   if (!yielding.decel.IsValid(&why)) return Fail(error, "yielding.yield_decel_mps2: " + why);
-  if (yielding.enabled && !(yielding.decel.min > 0.0)) {
-    return Fail(error, "yielding.yield_decel_mps2.min must be > 0");
+  if (yielding.enabled && !(yielding.decel.min > 0.0 && yielding.decel.max <= 12.0)) {
+    return Fail(error, "yielding.yield_decel_mps2 must have min > 0 and max <= 12");
   }
   for (double value :
        {sigma.v_des_variance, sigma.accel_variance, q.position_variance, q.velocity_variance,

@@ -645,7 +645,7 @@ TEST_F(MergingModelTest, YieldingFollowersBrakeForAnEgoThatNosesIn) {
     MergingModel::State s;
     model->SampleInitialState(rng, s);
     EXPECT_EQ(s.lane[0], 1);
-    EXPECT_EQ(s.yield_decel[0], yielding && probability > 0.0 ? 1.5f : 0.0f);
+    EXPECT_EQ(s.yield_decel[0], yielding && probability > 0.0 ? 30 : 0);  // 1.5 / 0.05
     MergingModel::State next;
     MergingModel::Observation z;
     model->Step(s, ActionIndex(*model, 0.0, 0.0), rng, next, z);
