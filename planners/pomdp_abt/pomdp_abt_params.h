@@ -143,21 +143,25 @@ struct PomdpAbtActionSettings {
   /// was legal 200 m before the end at 20 m/s and the planner braked hard to let a vehicle
   /// pass in scenario 3). Key brake_from_mps2.
   double brake_from = 2.0;
-  /// Not in the paper (issue 22; 0 gives its fixed offsets): below this ego speed [m/s] every
-  /// heading offset is scaled by dtheta_reference_speed / v, up to the vehicle's limit, so the
-  /// lateral speed v sin(Delta theta) does not fall with the speed. Table 1's largest offset,
+  /// Not in the paper (issue 22; 0 gives its fixed offsets): when the ego's speed v at a planning
+  /// call is below this [m/s], every heading offset of that call's search is scaled by
+  /// dtheta_reference_speed / v, up to the vehicle's limit, so the lateral speed
+  /// v sin(Delta theta) does not fall with the speed. Table 1's largest offset,
   /// 2 deg, moves the ego sideways at 0.87 m/s at 25 m/s but at 0.17 m/s at 5 m/s: 11 s to reach
   /// the lane line of a 3.75 m lane, longer than the search looks ahead, so in stop-and-go the
-  /// planner crept along the acceleration lane without committing and stood at its end, where
-  /// a standing car cannot move sideways. Humans there steer at 10 deg and more. At and above
-  /// this speed the offsets are the set's (the paper's scenarios run above it). Key
+  /// planner waited on the acceleration lane (23 of the congested dev split's 36 reactive runs
+  /// without a merge; 5 with this). Humans there steer at 10 deg and more. At and above
+  /// this speed the offsets are the set's (the paper's scenarios run above it). Per call and not
+  /// per model state: scaled per state, braking made the offsets grow within an episode and a
+  /// stop before a jammed lane's end looked worse than driving into the queue. Key
   /// dtheta_reference_speed_mps.
   double dtheta_reference_speed = 12.5;
   /// Not in the paper (issue 22; false: the brake action serves the lane's end only): the brake
   /// action is also legal where the closing speed on the nearest vehicle ahead in the ego's lane
-  /// cannot be shed within the gap at brake_from_mps2. In stop-and-go a leader brakes from
-  /// 10 m/s to a stop within seconds, and the paper's -1 m/s^2 planned at 1 Hz ran into it.
-  /// Key brake_for_leader.
+  /// cannot be shed within the gap at brake_from_mps2: in stop-and-go a leader brakes from
+  /// 10 m/s to a stop within seconds, more than the paper's -1 m/s^2 at 1 Hz can follow. Alone it
+  /// changed the congested dev split within noise; with yielding it is part of
+  /// pomdp_abt_congestion (README). Key brake_for_leader.
   bool brake_for_leader = false;
 
   template <typename Archive>
