@@ -4,22 +4,18 @@
 #include "scenarios/observation_features.h"
 
 #include <cmath>
-#include <filesystem>
 
 #include <gtest/gtest.h>
 
 #include "scenarios/scenario.h"
 #include "scenarios/simulator.h"
+#include "tests/common/shipped_scenarios.h"
 
 namespace merge {
 namespace {
 
-const std::filesystem::path kSource = MERGE_SOURCE_DIR;
 
-std::shared_ptr<const LoadedScenario> Scenario(int i) {
-  return LoadedScenario::Load(
-      LoadScenario(kSource / "configs" / "scenarios" / ("scenario" + std::to_string(i) + ".yaml")));
-}
+std::shared_ptr<const LoadedScenario> Scenario(int i) { return testing::LoadShippedScenario(i); }
 
 int Column(const auto& names, const std::string& name) {
   for (std::size_t i = 0; i < names.size(); ++i) {

@@ -10,7 +10,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <filesystem>
 #include <limits>
 #include <map>
 #include <set>
@@ -20,16 +19,13 @@
 #include "models/collision.h"
 #include "scenarios/scenario.h"
 #include "scenarios/seeds.h"
+#include "tests/common/shipped_scenarios.h"
 
 namespace merge {
 namespace {
 
-const std::filesystem::path kSource = MERGE_SOURCE_DIR;
 
-std::shared_ptr<const LoadedScenario> Scenario(int i) {
-  return LoadedScenario::Load(
-      LoadScenario(kSource / "configs" / "scenarios" / ("scenario" + std::to_string(i) + ".yaml")));
-}
+std::shared_ptr<const LoadedScenario> Scenario(int i) { return testing::LoadShippedScenario(i); }
 
 TEST(SimulatorTest, RecordedHumanMergesWithoutCollision) {
   for (int i = 1; i <= 3; ++i) {
