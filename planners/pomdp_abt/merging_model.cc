@@ -8,6 +8,7 @@
 #include <string>
 
 #include "models/collision.h"
+#include "planners/pomdp_abt/paper_reward.h"
 #include "scenarios/lane_end_guard.h"
 
 static_assert(merge::kMaxVehicles == 24,
@@ -706,26 +707,12 @@ double MergingModel::DesiredLaneOffsetOf(const Ego& ego) const {
 
 double MergingModel::RewardOf(const Ego& ego, const Action& action, bool crashed) const {
   const PomdpAbtRewardSettings& w = params_.reward;
-  // r_vel
-  const double dv = w.v_des - ego.v;
-  double reward = dv >= 1.0 ? -w.R_vel * dv : -w.R_vel * dv * dv;
-  // r_input
-  reward -= w.R_acc * action.a * action.a + R_steer_ * action.dtheta * action.dtheta;
-  // r_crash
-  if (crashed) reward -= w.R_crash;
-  // r_change
-  if (ego.lane != target_lane_) {
-    const double length = road_->lane(ego.lane).length();
-    const double remaining = length - ego.p;
-    double time_left = 0.0;  // t_left = (l - p) / v
-    if (remaining > 0.0) time_left = ego.v > 0.0 ? remaining / ego.v : kInf;
-    time_left = std::max(time_left, w.min_time_left);
-    const double d_des = DesiredLaneOffsetOf(ego);
-    reward -= w.R_cst + w.R_end * (1.0 / time_left + ego.p / length) + w.R_dist * d_des * d_des;
-  }
-  // centreline
-  reward -= w.R_center * ego.d * ego.d;
-  return reward;
+  const double change =
+      ego.lane == target_lane_
+          ? 0.0
+          : LaneChangePenalty(w, ego.p, ego.v, road_->lane(ego.lane).length(),
+                              DesiredLaneOffsetOf(ego));
+  return PaperReward(w, R_steer_, ego.v, action.a, action.dtheta, crashed, change, ego.d);
 }
 
 double MergingModel::HeuristicOf(const Ego& ego, const State& state) const {
