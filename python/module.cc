@@ -58,6 +58,17 @@ ObservationFeatureSettings Features(int nearest_vehicles, int lane_samples, doub
   return ObservationFeatureSettings{nearest_vehicles, lane_samples, spacing};
 }
 
+// The environment on `spec`'s scenario; a recording or map that does not load is a ValueError.
+std::unique_ptr<EnvCore> EnvOn(const ScenarioSpec& spec, EnvOptions options) {
+  std::shared_ptr<const LoadedScenario> scenario;
+  try {
+    scenario = LoadedScenario::Load(spec);
+  } catch (const std::runtime_error& error) {
+    throw py::value_error(error.what());
+  }
+  return std::make_unique<EnvCore>(std::move(scenario), std::move(options));
+}
+
 std::unique_ptr<EnvCore> MakeEnv(const std::string& scenario_file, std::uint64_t seed,
                                  const std::string& traffic, double control_period_s,
                                  const py::object& reward, int nearest_vehicles, int lane_samples,
@@ -76,14 +87,7 @@ std::unique_ptr<EnvCore> MakeEnv(const std::string& scenario_file, std::uint64_t
     options.settings.control_period = control_period_s;
     options.reward = ReadReward(reward);
     options.features = Features(nearest_vehicles, lane_samples, lane_sample_spacing_m);
-    const ScenarioSpec spec = LoadScenario(scenario_file);
-    std::shared_ptr<const LoadedScenario> scenario;
-    try {
-      scenario = LoadedScenario::Load(spec);
-    } catch (const std::runtime_error& error) {
-      throw py::value_error(error.what());
-    }
-    return std::make_unique<EnvCore>(std::move(scenario), std::move(options));
+    return EnvOn(LoadScenario(scenario_file), std::move(options));
   });
 }
 
@@ -120,13 +124,7 @@ std::unique_ptr<EnvCore> MakeEnvFromExperiment(const std::string& config_file,
     options.settings.control_period = variant->control_period;
     options.reward = ReadReward(reward);
     options.features = Features(nearest_vehicles, lane_samples, lane_sample_spacing_m);
-    std::shared_ptr<const LoadedScenario> scenario;
-    try {
-      scenario = LoadedScenario::Load(*spec);
-    } catch (const std::runtime_error& error) {
-      throw py::value_error(error.what());
-    }
-    return std::make_unique<EnvCore>(std::move(scenario), std::move(options));
+    return EnvOn(*spec, std::move(options));
   });
 }
 
