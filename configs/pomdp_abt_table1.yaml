@@ -46,7 +46,9 @@ planners:
         a_mps2: [-1, -0.5, 0, 0.5, 1]
         dtheta_deg: [-2, -1, -0.5, 0, 0.5, 1, 2]
         keep_target_lane: true     # ours: no lane change out of the target lane once in it
-        brake_mps2: -4             # ours: one more action, -4 m/s^2 straight ahead (paper: none, 0)
+        keep_stoppable: true       # ours: in a lane that ends, no action after which a stop before its end is impossible
+        brake_mps2: -4             # ours: braking actions at -4 m/s^2 (paper: none, 0)
+        brake_steers: true         # ours: one brake action per heading offset (false: straight ahead only)
         brake_from_mps2: 2         # ours: legal where a stop before the lane's end needs > 2 m/s^2
         brake_for_leader: false    # ours, off: also legal where closing in on a leader needs > 2 m/s^2
         dtheta_reference_speed_mps: 12.5   # ours: offsets scaled by 12.5 / v below 12.5 m/s (paper: 0)

@@ -82,10 +82,16 @@ MergingModel::MergingModel(const Road& road, int target_lane, double dt, double 
     }
   }
   if (params_.actions.brake < 0.0) {
-    Action brake;
-    brake.a = std::max(params_.actions.brake, limits.a_min);
-    brake_action_ = static_cast<int>(actions_.size());
-    actions_.push_back(brake);
+    first_brake_action_ = static_cast<int>(actions_.size());
+    const std::vector<double> straight_ahead = {0.0};
+    for (double dtheta : params_.actions.brake_steers ? params_.actions.dthetas : straight_ahead) {
+      Action brake;
+      brake.a = std::max(params_.actions.brake, limits.a_min);
+      brake.dtheta = std::clamp(dtheta, -limits.dtheta_max, limits.dtheta_max);
+      brake.cos_dtheta = std::cos(brake.dtheta);
+      brake.sin_dtheta = std::sin(brake.dtheta);
+      actions_.push_back(brake);
+    }
   }
   for (const Action& action : actions_) {
     max_braking_ = std::max(max_braking_, -action.a);
@@ -584,7 +590,18 @@ bool MergingModel::CannotStop(const Ego& ego, double braking) const {
   const double limit = stop_limit_[static_cast<std::size_t>(ego.lane)];
   if (!std::isfinite(limit)) return false;
   if (braking <= 0.0) return ego.p > limit;
-  return ego.p + ego.v * ego.v / (2.0 * braking) > limit;
+  return ego.p + ModelStopDistance(ego.v, braking) > limit;
+}
+
+double MergingModel::ModelStopDistance(double v, double braking) const {
+  // The model's ego steps p' = p + v dt, v' = max(0, v - b dt): the distance is dt times the
+  // sum of the n positive speeds v - k b dt, k < n = ceil(v / (b dt)). That is about
+  // v^2 / (2 b) + v dt / 2: the continuous v^2 / (2 b) is short by 7.5 m from 15 m/s at 1 s
+  // steps, and a stop it admitted ran off the taper in the model's own steps.
+  if (!(v > 0.0)) return 0.0;
+  const double dv = braking * dt_;
+  const double n = std::ceil(v / dv - 1e-12);
+  return dt_ * (n * v - dv * n * (n - 1.0) / 2.0);
 }
 
 bool MergingModel::LeaderNeedsBraking(const Ego& ego, const State& state, double braking) const {
@@ -807,19 +824,40 @@ bool MergingModel::StaysInTargetLane(const Ego& ego, const Action& action) const
          std::abs(next.d0) <= 0.5 * road_->lane(target_lane_).WidthFast(next.p0);
 }
 
+bool MergingModel::KeepsStoppable(const Ego& ego, const Action& action) const {
+  const double limit = stop_limit_[static_cast<std::size_t>(ego.lane)];
+  if (!std::isfinite(limit)) return true;
+  // Cheap bound first (far from a lane's end, the usual case): the step's p_hat with the
+  // straight-ahead advance and its speed, then a stop at the set's strongest braking.
+  const double scale =
+      std::max(1.0 - ego.d * road_->lane(ego.lane).CurvatureFast(ego.p), kMinFrenetScale);
+  const double v_next = std::max(0.0, ego.v + action.a * dt_);
+  if (ego.p + ego.v / scale * dt_ + ModelStopDistance(v_next, max_braking_) <= limit) return true;
+  if (CannotStop(ego, max_braking_)) return true;  // doomed already: the set stays whole
+  State next;
+  EgoMotion motion;
+  StepEgoOf(ego, action, &next, &motion);
+  if (next.lane0 != ego.lane) return true;  // left the lane that ends
+  return !CannotStop(Ego{next.p0, next.d0, next.v0, action.dtheta, next.lane0}, max_braking_);
+}
+
 bool MergingModel::IsActionAllowed(const State& state, int action) {
-  if (action == brake_action_) {
+  const Ego ego = StartEgo(state);
+  if (first_brake_action_ >= 0 && action >= first_brake_action_) {
     // An emergency action: only where stopping before the end of the ego's lane needs more
     // than a comfortable deceleration (elsewhere the paper's 35 actions, unchanged).
-    const Ego ego = StartEgo(state);
     return CannotStop(ego, params_.actions.brake_from) ||
            (params_.actions.brake_for_leader &&
             LeaderNeedsBraking(ego, state, params_.actions.brake_from));
   }
+  const Action& chosen = actions_[static_cast<std::size_t>(action)];
+  if (params_.actions.keep_stoppable && lane_ends_[static_cast<std::size_t>(ego.lane)] &&
+      !KeepsStoppable(ego, chosen)) {
+    return false;
+  }
   if (!params_.actions.keep_target_lane) return true;
-  const Ego ego = StartEgo(state);
   if (ego.lane != target_lane_) return true;
-  return StaysInTargetLane(ego, actions_[static_cast<std::size_t>(action)]);
+  return StaysInTargetLane(ego, chosen);
 }
 
 void MergingModel::ScaleActions(double v) {

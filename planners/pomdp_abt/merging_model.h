@@ -119,9 +119,12 @@
 // Dtheta_max the largest |Dtheta| of the action set, v_0 floored at 0.1 m/s, r_crash with the
 // state's held Dtheta. No state is terminal. Not in the paper (issue 22, reward.lane_end_stop):
 // h also counts -R_crash when the ego, in a lane that ends, cannot stop before the lane's stop
-// point (scenarios/lane_end_guard.h) braking at the action set's strongest deceleration; and the
-// action set has one braking action more (actions.brake_mps2, -4 m/s^2 straight ahead), legal
-// only where stopping there needs more than actions.brake_from_mps2 (2 m/s^2).
+// point (scenarios/lane_end_guard.h) braking at the action set's strongest deceleration, in the
+// model's own 1 s steps (ModelStopDistance); the action set has braking actions more
+// (actions.brake_mps2, -4 m/s^2 with each heading offset of the set, or straight ahead only
+// without actions.brake_steers), legal only where stopping there needs more than
+// actions.brake_from_mps2 (2 m/s^2); and with actions.keep_stoppable an action after which the
+// ego could no longer stop before that point is not legal (unless it could not already).
 //
 // Lane probabilities (Observation Model): for a measured vehicle at position p with heading theta,
 // for each lane mu with e = epsilon_mu(p): D = |p - phi_mu(e)|, f1 = exp(-(D / w)^4),
@@ -380,9 +383,15 @@ class MergingModel {
   /// In a lane that ends (not the target lane), the ego cannot stop before its stop point
   /// braking at `braking` [m/s^2] (reward.lane_end_stop, the brake action's legality).
   bool CannotStop(const Ego& ego, double braking) const;
+  /// How far the model's ego steps travel from speed v braking at `braking` [m/s^2 > 0] until
+  /// they stop [m].
+  double ModelStopDistance(double v, double braking) const;
   /// The closing speed on the nearest vehicle ahead in the ego's lane cannot be shed within the
   /// gap braking at `braking` [m/s^2] (actions.brake_for_leader, the brake action's legality).
   bool LeaderNeedsBraking(const Ego& ego, const State& state, double braking) const;
+  /// Whether after `action` the ego can still stop before its lane's stop point at the set's
+  /// strongest braking, or could not already (actions.keep_stoppable).
+  bool KeepsStoppable(const Ego& ego, const Action& action) const;
   bool CollidesAt(const Ego& ego, double dtheta, const State& state) const;
   bool CollidesDuring(const Ego& ego, const EgoMotion& motion, double dtheta, const State& state,
                       const State& next, const Vec2* next_positions) const;
@@ -423,7 +432,8 @@ class MergingModel {
   std::vector<char> lane_ends_;  // per lane: ends and is not the target lane
   std::vector<double> stop_limit_;  // per lane: where the ego's centre must stop (+inf: nowhere)
   double max_braking_ = 0.0;        // the action set's strongest deceleration (> 0) [m/s^2]
-  int brake_action_ = -1;           // index of actions.brake_mps2's action, -1: none
+  int first_brake_action_ = -1;     // index of actions.brake_mps2's first action (the brake
+                                    // actions end the set), -1: none
   std::vector<char> target_neighbours_;  // per lane: a neighbour of the target lane
   // Per lane that ends next to the target lane: +1 if the target lane is on its left (d > 0),
   // -1 on its right, 0 otherwise; and where a change into the target lane is last allowed [m]

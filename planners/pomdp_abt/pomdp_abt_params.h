@@ -13,7 +13,8 @@
 //              threads: 1, episodes_include_reused: false}
 //     observation: {threshold_m: .inf, velocity_weight_s: 1, update_threshold_m: 2}
 //     actions: {a_mps2: [-1, -0.5, 0, 0.5, 1], dtheta_deg: [-2, -1, -0.5, 0, 0.5, 1, 2],
-//               keep_target_lane: true, brake_mps2: -4, brake_from_mps2: 2,
+//               keep_target_lane: true, keep_stoppable: true, brake_mps2: -4, brake_from_mps2: 2,
+//               brake_steers: true,
 //               dtheta_reference_speed_mps: 12.5, brake_for_leader: false}
 //     reward: {R_crash: 1e6, R_acc: 100, R_steer_per_deg2: 10, R_vel: 100, R_center: 500,
 //              R_cst: 1000, R_end: 10000, R_dist: 500, R_h: 100, v_des_mps: 27.8,
@@ -130,6 +131,14 @@ struct PomdpAbtActionSettings {
   /// followers there to brake for it -- replayed traffic does not (7 to 8 of 90 paper runs ended in
   /// such a collision after the merge). Key keep_target_lane.
   bool keep_target_lane = true;
+  /// Not in the paper (false gives its unrestricted set): in a lane that ends (not the target
+  /// lane), an action after which the ego could no longer stop before the lane's stop point at
+  /// the set's strongest braking is not tried, unless the ego cannot stop already. Such an
+  /// action ends in r_crash whatever follows; the search's values are means over its subtrees,
+  /// so with a few thousand episodes (a search cut short by the call's budget) the crashes below
+  /// every action made them all look alike and the planner drove on into a jammed lane's taper
+  /// (tests/planners/planner_closed_loop_test.cc, JammedTargetLane). Key keep_stoppable.
+  bool keep_stoppable = true;
   /// Not in the paper (issue 22; 0 gives the paper's set): one more action, this acceleration
   /// straight ahead (Delta theta 0) [m/s^2], clamped to the vehicle's a_min. The paper's
   /// strongest braking, -1 m/s^2, needs 200 m and 20 s to stop from 20 m/s: more than the
@@ -143,6 +152,12 @@ struct PomdpAbtActionSettings {
   /// was legal 200 m before the end at 20 m/s and the planner braked hard to let a vehicle
   /// pass in scenario 3). Key brake_from_mps2.
   double brake_from = 2.0;
+  /// The brake acceleration with each of the set's heading offsets (one action per offset, all
+  /// legal where the brake is); false: straight ahead only (Delta theta 0). In a taper the
+  /// lane's centreline moves towards the target lane while the ego brakes, and an ego braking
+  /// straight ahead at a constant offset d towards the target lane was carried into a queue
+  /// standing there (JammedTargetLane with a search of 600 episodes). Key brake_steers.
+  bool brake_steers = true;
   /// Not in the paper (issue 22; 0 gives its fixed offsets): when the ego's speed v at a planning
   /// call is below this [m/s], every heading offset of that call's search is scaled by
   /// dtheta_reference_speed / v, up to the vehicle's limit, so the lateral speed
@@ -167,10 +182,12 @@ struct PomdpAbtActionSettings {
   template <typename Archive>
   void Serialize(Archive* a) {
     a->Visit("keep_target_lane", &keep_target_lane);
+    a->Visit("keep_stoppable", &keep_stoppable);
     a->Visit("dtheta_reference_speed_mps", &dtheta_reference_speed, yaml::NonNegative());
     a->Visit("brake_for_leader", &brake_for_leader);
     a->Visit("brake_mps2", &brake, yaml::InRange{-20.0, 0.0});
     a->Visit("brake_from_mps2", &brake_from, yaml::Positive());
+    a->Visit("brake_steers", &brake_steers);
     a->Visit("a_mps2", &accelerations, yaml::NonEmpty());
     // A list of angles: given in degrees, stored in radians. FormatDegrees gives the shortest
     // degree text that maps back exactly, so writing and reading again is lossless.

@@ -12,7 +12,10 @@
 //    The right answer is to stop before the merge lane's end; every planner must, without a
 //    collision and without leaving the road. (pomdp_abt drove on into the taper until issue 22
 //    gave it a braking action and a heuristic that sees the lane's end; this test has no
-//    simulator lane-end guard, so it checks the planner itself.)
+//    simulator lane-end guard, so it checks the planner itself.) pomdp_abt also with searches of
+//    600, 3400 and 9000 episodes: with those it ran into the queue before its actions kept the
+//    ego stoppable in the model's own steps (actions.keep_stoppable, brake_steers), and CI's
+//    sanitizer build, where the 1 s budget cuts the default search short, caught one.
 
 #include <algorithm>
 #include <cmath>
@@ -22,6 +25,7 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <yaml-cpp/yaml.h>
 
 #include "models/collision.h"
 #include "models/vehicle_models.h"
@@ -55,7 +59,7 @@ struct Outcome {
 };
 
 Outcome RunClosedLoop(Planner& planner, const Road& road, EgoState ego,
-                      std::vector<Agent> agents, double duration) {
+                      std::vector<Agent> agents, double duration, double budget_ms = 1000.0) {
   ScenarioContext context;
   context.scenario_name = "closed_loop_on_ramp";
   context.road = &road;
@@ -69,7 +73,7 @@ Outcome RunClosedLoop(Planner& planner, const Road& road, EgoState ego,
   const VehicleLimits limits;
   for (double t = 0.0; t < duration - 1e-9; t += kPeriod) {
     const PlanResult result =
-        planner.Plan(ObserveAt(road, t, ego, control, agents, kPeriod), PlanningBudget{1000.0});
+        planner.Plan(ObserveAt(road, t, ego, control, agents, kPeriod), PlanningBudget{budget_ms});
     EXPECT_NE(result.status, PlanStatus::kError) << result.message;
     control.a = std::clamp(result.control.a, limits.a_min, limits.a_max);
     control.dtheta = std::clamp(result.control.dtheta, -limits.dtheta_max, limits.dtheta_max);
@@ -127,22 +131,46 @@ TEST_P(PlannerClosedLoopTest, DensePlatoonEveryPlannerMerges) {
   EXPECT_EQ(outcome.off_road_steps, 0);
 }
 
-TEST_P(PlannerClosedLoopTest, JammedTargetLaneEveryPlannerStopsBeforeTheLanesEnd) {
-  const Road road = OnRamp();
+// A standing queue over the whole target lane (1.5 m gaps).
+std::vector<Agent> JammedQueue(const Road& road) {
   std::vector<Agent> queue;
   int id = 0;
   for (double p = 2.0; p < road.lane(1).length() - 2.0; p += 4.5 + 1.5) {
     queue.push_back(Agent{id++, 1, p, 0.0});
   }
-  const std::unique_ptr<Planner> planner = Create();
-  const Outcome outcome = RunClosedLoop(*planner, road, EgoState{40.0, 0.0, 20.0, 0}, queue,
-                                        30.0);
+  return queue;
+}
+
+// Stopped (or creeping up to the stop point: the paper's r_vel pays for any speed) before the
+// merge lane's end, without a collision and on the road.
+void ExpectStoppedBeforeTheEnd(const Road& road, const Outcome& outcome) {
   EXPECT_FALSE(outcome.merged);
   EXPECT_EQ(outcome.collisions, 0);
   EXPECT_EQ(outcome.off_road_steps, 0);
   EXPECT_EQ(outcome.final_state.lane, 0);
-  EXPECT_LT(outcome.final_state.v, 0.1);
+  EXPECT_LT(outcome.final_state.v, 1.0);
   EXPECT_LT(outcome.final_state.p + 0.5 * kEgoLength, road.lane(0).length());
+}
+
+TEST_P(PlannerClosedLoopTest, JammedTargetLaneEveryPlannerStopsBeforeTheLanesEnd) {
+  const Road road = OnRamp();
+  const std::unique_ptr<Planner> planner = Create();
+  ExpectStoppedBeforeTheEnd(road, RunClosedLoop(*planner, road, EgoState{40.0, 0.0, 20.0, 0},
+                                                JammedQueue(road), 30.0));
+}
+
+TEST(PomdpAbtClosedLoopTest, JammedTargetLaneStopsBeforeTheLanesEndWithSmallerSearches) {
+  const Road road = OnRamp();
+  for (const int episodes : {600, 3400, 9000}) {
+    SCOPED_TRACE("episodes " + std::to_string(episodes));
+    const YAML::Node params =
+        YAML::Load("{solver: {episodes: " + std::to_string(episodes) + "}}");
+    const std::unique_ptr<Planner> planner =
+        CreatePlanner("pomdp_abt", yaml::RawNode{params, "test.yaml", "params", 1});
+    // The episode count alone ends each search (no budget cut, so the run is deterministic).
+    ExpectStoppedBeforeTheEnd(road, RunClosedLoop(*planner, road, EgoState{40.0, 0.0, 20.0, 0},
+                                                  JammedQueue(road), 30.0, 1e6));
+  }
 }
 
 // Every registered planner but "python": that type's decisions are those of whichever class a

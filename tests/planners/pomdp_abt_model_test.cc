@@ -17,6 +17,7 @@
 #include "planners/pomdp_abt/pomdp_abt_params.h"
 #include "planners/pomdp_abt/solver/random.h"
 #include "planners/registry.h"
+#include "scenarios/lane_end_guard.h"
 #include "scenarios/scenario.h"
 #include "scenarios/simulator.h"
 #include "scenarios/yaml_fields.h"
@@ -681,6 +682,51 @@ TEST_F(MergingModelTest, BrakeForLeaderMakesTheBrakeActionLegalWhenClosingInFast
   }
 }
 
+TEST_F(MergingModelTest, KeepStoppableAllowsOnlyActionsAfterWhichTheEgoCanStillStop) {
+  // The merge lane with its 60 m taper (a stop point), the ego on its centre at 10 m/s. In the
+  // model's 1 s steps (p' = p + v dt, then v' = v + a dt) the ego travels 10 m in the action's
+  // step, then at -4 m/s^2 from 11 m/s (a = +1) 11 + 7 + 3 = 21 m, from 9 m/s (a = -1)
+  // 9 + 5 + 1 = 15 m. 28 m before the limit a = +1 is not legal, a = -1 is (with the continuous
+  // v^2 / 2b, 10 + 15.1 m, a = +1 would pass).
+  const Road road = testing::OnRamp();
+  const double limit = CentreStopLimit(LaneStopStation(road, 0, 2.0), 4.5);
+  ASSERT_TRUE(std::isfinite(limit));
+  for (const bool keep_stoppable : {true, false}) {
+    PomdpAbtParams params = Deterministic();
+    params.actions.keep_stoppable = keep_stoppable;
+    MergingModel model(road, 1, 1.0, 4.5, 2.0, VehicleLimits{}, params);
+    MergingModel::State s;
+    s.time = model.root_time() + 1;  // not a root particle: its own ego
+    s.lane0 = 0;
+    s.v0 = 10.0;
+    s.p0 = 100.0;  // far from the end: the paper's 35 actions
+    for (int i = 0; i < 35; ++i) EXPECT_TRUE(model.IsActionAllowed(s, i)) << i;
+    s.p0 = limit - 28.0;
+    EXPECT_EQ(model.IsActionAllowed(s, ActionIndex(model, 1.0, 0.0)), !keep_stoppable);
+    EXPECT_TRUE(model.IsActionAllowed(s, ActionIndex(model, -1.0, 0.0)));
+    EXPECT_TRUE(model.IsActionAllowed(s, ActionIndex(model, -4.0, 0.0)));
+    s.p0 = limit - 1.0;  // too late for any stop: every action stays legal
+    EXPECT_TRUE(model.IsActionAllowed(s, ActionIndex(model, 1.0, 0.0)));
+  }
+}
+
+TEST_F(MergingModelTest, BrakeActionsTakeEachHeadingOffsetOrGoStraightAhead) {
+  for (const bool steers : {true, false}) {
+    PomdpAbtParams params = Deterministic();
+    params.actions.brake_steers = steers;
+    const auto model = Make(params);
+    ASSERT_EQ(model->NumActions(), steers ? 42 : 36);
+    for (int i = 35; i < model->NumActions(); ++i) EXPECT_EQ(model->action(i).a, -4.0);
+    if (steers) {
+      for (const double dtheta_deg : {-2.0, -1.0, -0.5, 0.0, 0.5, 1.0, 2.0}) {
+        EXPECT_GE(ActionIndex(*model, -4.0, dtheta_deg), 35);
+      }
+    } else {
+      EXPECT_EQ(model->action(35).dtheta, 0.0);
+    }
+  }
+}
+
 // ---- Parameters -------------------------------------------------------------------------------
 
 TEST(PomdpAbtParamsTest, DefaultsAreTable1) {
@@ -731,11 +777,14 @@ TEST(PomdpAbtParamsTest, ReadsEveryCoefficientFromYamlWithDegrees) {
   EXPECT_EQ(p.r.velocity_variance, 0.04);
   EXPECT_TRUE(p.IsValid());
   const PomdpAbtParams y = yaml::LoadYamlString<PomdpAbtParams>(
-      "actions: {dtheta_reference_speed_mps: 20, brake_for_leader: true}\n"
+      "actions: {dtheta_reference_speed_mps: 20, brake_for_leader: true, keep_stoppable: false,"
+      " brake_steers: false}\n"
       "yielding: {enabled: true, probability: 0.5, yield_decel_mps2: {mean: 1, sd: 0, min: 0.5,"
       " max: 2}, nose_in_heading_deg: 1, zipper_zone_m: 30}\n");
   EXPECT_EQ(y.actions.dtheta_reference_speed, 20.0);
   EXPECT_TRUE(y.actions.brake_for_leader);
+  EXPECT_FALSE(y.actions.keep_stoppable);
+  EXPECT_FALSE(y.actions.brake_steers);
   EXPECT_TRUE(y.yielding.enabled);
   EXPECT_EQ(y.yielding.probability, 0.5);
   EXPECT_EQ(y.yielding.decel.mean, 1.0);
