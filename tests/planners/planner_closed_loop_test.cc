@@ -103,6 +103,9 @@ Outcome RunClosedLoop(Planner& planner, const Road& road, EgoState ego,
 class PlannerClosedLoopTest : public ::testing::TestWithParam<PlannerRegistration> {
  protected:
   std::unique_ptr<Planner> Create() const { return GetParam().factory(yaml::RawNode{}); }
+  // The paper's 1 s, but pomdp_abt's episode count (10000) alone ends its searches: a sanitizer
+  // build reaches fewer episodes in 1 s, and the run would depend on the machine's speed.
+  double BudgetMs() const { return GetParam().type == "pomdp_abt" ? 1e6 : 1000.0; }
 };
 
 TEST_P(PlannerClosedLoopTest, DensePlatoonEveryPlannerMerges) {
@@ -118,7 +121,7 @@ TEST_P(PlannerClosedLoopTest, DensePlatoonEveryPlannerMerges) {
   }
   const std::unique_ptr<Planner> planner = Create();
   const Outcome outcome = RunClosedLoop(*planner, road, EgoState{40.0, 0.0, 20.0, 0}, platoon,
-                                        14.0);
+                                        14.0, BudgetMs());
   if (GetParam().type == "pomdp_abt") {  // known failure, see the file's comment
     EXPECT_TRUE(outcome.merged);
     EXPECT_GT(outcome.collisions, 0)
@@ -156,7 +159,7 @@ TEST_P(PlannerClosedLoopTest, JammedTargetLaneEveryPlannerStopsBeforeTheLanesEnd
   const Road road = OnRamp();
   const std::unique_ptr<Planner> planner = Create();
   ExpectStoppedBeforeTheEnd(road, RunClosedLoop(*planner, road, EgoState{40.0, 0.0, 20.0, 0},
-                                                JammedQueue(road), 30.0));
+                                                JammedQueue(road), 30.0, BudgetMs()));
 }
 
 TEST(PomdpAbtClosedLoopTest, JammedTargetLaneStopsBeforeTheLanesEndWithSmallerSearches) {
