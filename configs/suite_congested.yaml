@@ -83,10 +83,18 @@ planners:
     type: pomdp_abt
     params:
       reward: {lane_end_stop: false}
+  - name: pomdp_abt_no_keep_stoppable  # actions that leave no stop before the lane's end searched too
+    type: pomdp_abt
+    params:
+      actions: {keep_stoppable: false}
+  - name: pomdp_abt_brake_straight     # one brake action, straight ahead
+    type: pomdp_abt
+    params:
+      actions: {brake_steers: false}
   - name: pomdp_abt_before_issue22
     type: pomdp_abt
     params:
-      actions: {brake_mps2: 0, dtheta_reference_speed_mps: 0}
+      actions: {brake_mps2: 0, dtheta_reference_speed_mps: 0, keep_stoppable: false}
       reward: {lane_end_stop: false}
   - name: pomdp_abt_v_des_floor_8      # a stopped vehicle's IDM v_des at least 8 m/s
     type: pomdp_abt

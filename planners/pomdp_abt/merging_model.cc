@@ -827,18 +827,27 @@ bool MergingModel::StaysInTargetLane(const Ego& ego, const Action& action) const
 bool MergingModel::KeepsStoppable(const Ego& ego, const Action& action) const {
   const double limit = stop_limit_[static_cast<std::size_t>(ego.lane)];
   if (!std::isfinite(limit)) return true;
-  // Cheap bound first (far from a lane's end, the usual case): the step's p_hat with the
-  // straight-ahead advance and its speed, then a stop at the set's strongest braking.
+  // Where the vehicle can be after the step: the model's p_hat advances at the step's initial
+  // speed, the vehicle at the mean of both (from a standstill at +1 m/s^2 the model stays put,
+  // the vehicle moves 0.5 m), so the bound advances at the larger of the two speeds; a creeping
+  // ego otherwise stepped past the stop point, where every action is legal again.
+  const double v_next = std::max(0.0, ego.v + action.a * dt_);
+  const double extra = std::max(0.0, v_next - ego.v) * dt_;
+  // Cheap bound first (far from a lane's end, the usual case): straight ahead at that speed,
+  // then a stop at the set's strongest braking.
   const double scale =
       std::max(1.0 - ego.d * road_->lane(ego.lane).CurvatureFast(ego.p), kMinFrenetScale);
-  const double v_next = std::max(0.0, ego.v + action.a * dt_);
-  if (ego.p + ego.v / scale * dt_ + ModelStopDistance(v_next, max_braking_) <= limit) return true;
+  if (ego.p + std::max(ego.v, v_next) / scale * dt_ + ModelStopDistance(v_next, max_braking_) <=
+      limit) {
+    return true;
+  }
   if (CannotStop(ego, max_braking_)) return true;  // doomed already: the set stays whole
   State next;
   EgoMotion motion;
   StepEgoOf(ego, action, &next, &motion);
   if (next.lane0 != ego.lane) return true;  // left the lane that ends
-  return !CannotStop(Ego{next.p0, next.d0, next.v0, action.dtheta, next.lane0}, max_braking_);
+  return !CannotStop(Ego{next.p0 + extra, next.d0, next.v0, action.dtheta, next.lane0},
+                     max_braking_);
 }
 
 bool MergingModel::IsActionAllowed(const State& state, int action) {
