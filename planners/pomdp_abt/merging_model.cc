@@ -81,6 +81,16 @@ MergingModel::MergingModel(const Road& road, int target_lane, double dt, double 
       actions_.push_back(action);
     }
   }
+  // The paper's set's strongest braking, straight ahead or nearly (the brake actions' fallback
+  // legality below).
+  for (int i = 0; i < static_cast<int>(actions_.size()); ++i) {
+    const Action& action = actions_[static_cast<std::size_t>(i)];
+    const Action& best = actions_[static_cast<std::size_t>(strongest_set_braking_)];
+    if (action.a < best.a ||
+        (action.a == best.a && std::abs(action.dtheta) < std::abs(best.dtheta))) {
+      strongest_set_braking_ = i;
+    }
+  }
   if (params_.actions.brake < 0.0) {
     first_brake_action_ = static_cast<int>(actions_.size());
     const std::vector<double> straight_ahead = {0.0};
@@ -854,8 +864,12 @@ bool MergingModel::IsActionAllowed(const State& state, int action) {
   const Ego ego = StartEgo(state);
   if (first_brake_action_ >= 0 && action >= first_brake_action_) {
     // An emergency action: only where stopping before the end of the ego's lane needs more
-    // than a comfortable deceleration (elsewhere the paper's 35 actions, unchanged).
+    // than a comfortable deceleration (elsewhere the paper's 35 actions, unchanged), or, with
+    // keep_stoppable, where none of the paper's actions keeps a stop possible (else no action
+    // would be legal, and the search falls back to all of them).
     return CannotStop(ego, params_.actions.brake_from) ||
+           (params_.actions.keep_stoppable && lane_ends_[static_cast<std::size_t>(ego.lane)] &&
+            !KeepsStoppable(ego, actions_[static_cast<std::size_t>(strongest_set_braking_)])) ||
            (params_.actions.brake_for_leader &&
             LeaderNeedsBraking(ego, state, params_.actions.brake_from));
   }

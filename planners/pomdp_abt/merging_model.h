@@ -432,6 +432,7 @@ class MergingModel {
   std::vector<char> lane_ends_;  // per lane: ends and is not the target lane
   std::vector<double> stop_limit_;  // per lane: where the ego's centre must stop (+inf: nowhere)
   double max_braking_ = 0.0;        // the action set's strongest deceleration (> 0) [m/s^2]
+  int strongest_set_braking_ = 0;   // index of the paper's set's strongest deceleration
   int first_brake_action_ = -1;     // index of actions.brake_mps2's first action (the brake
                                     // actions end the set), -1: none
   std::vector<char> target_neighbours_;  // per lane: a neighbour of the target lane

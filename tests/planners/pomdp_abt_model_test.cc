@@ -707,6 +707,15 @@ TEST_F(MergingModelTest, KeepStoppableAllowsOnlyActionsAfterWhichTheEgoCanStillS
     EXPECT_TRUE(model.IsActionAllowed(s, ActionIndex(model, -4.0, 0.0)));
     s.p0 = limit - 1.0;  // too late for any stop: every action stays legal
     EXPECT_TRUE(model.IsActionAllowed(s, ActionIndex(model, 1.0, 0.0)));
+    // At 3 m/s, 4.2 m before the limit: a stop at the brake's 2 m/s^2 threshold takes 3 + 1 m
+    // (not yet an emergency), but after a step at -1 m/s^2 the stop takes 3 + 2 m. No action of
+    // the paper's set keeps a stop possible, so the brake actions are legal.
+    s.v0 = 3.0;
+    s.p0 = limit - 4.2;
+    int legal = 0;
+    for (int i = 0; i < 35; ++i) legal += model.IsActionAllowed(s, i) ? 1 : 0;
+    EXPECT_EQ(legal, keep_stoppable ? 0 : 35);
+    EXPECT_EQ(model.IsActionAllowed(s, ActionIndex(model, -4.0, 0.0)), keep_stoppable);
   }
 }
 
