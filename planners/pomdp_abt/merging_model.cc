@@ -835,8 +835,9 @@ bool MergingModel::StaysInTargetLane(const Ego& ego, const Action& action) const
 }
 
 bool MergingModel::KeepsStoppable(const Ego& ego, const Action& action) const {
+  if (!params_.actions.keep_stoppable) return true;
   const double limit = stop_limit_[static_cast<std::size_t>(ego.lane)];
-  if (!std::isfinite(limit)) return true;
+  if (!std::isfinite(limit)) return true;  // not a lane that ends, or it ends at the map's edge
   // Where the vehicle can be after the step: the model's p_hat advances at the step's initial
   // speed, the vehicle at the mean of both (from a standstill at +1 m/s^2 the model stays put,
   // the vehicle moves 0.5 m), so the bound advances at the larger of the two speeds; a creeping
@@ -868,16 +869,12 @@ bool MergingModel::IsActionAllowed(const State& state, int action) {
     // keep_stoppable, where none of the paper's actions keeps a stop possible (else no action
     // would be legal, and the search falls back to all of them).
     return CannotStop(ego, params_.actions.brake_from) ||
-           (params_.actions.keep_stoppable && lane_ends_[static_cast<std::size_t>(ego.lane)] &&
-            !KeepsStoppable(ego, actions_[static_cast<std::size_t>(strongest_set_braking_)])) ||
+           !KeepsStoppable(ego, actions_[static_cast<std::size_t>(strongest_set_braking_)]) ||
            (params_.actions.brake_for_leader &&
             LeaderNeedsBraking(ego, state, params_.actions.brake_from));
   }
   const Action& chosen = actions_[static_cast<std::size_t>(action)];
-  if (params_.actions.keep_stoppable && lane_ends_[static_cast<std::size_t>(ego.lane)] &&
-      !KeepsStoppable(ego, chosen)) {
-    return false;
-  }
+  if (!KeepsStoppable(ego, chosen)) return false;
   if (!params_.actions.keep_target_lane) return true;
   if (ego.lane != target_lane_) return true;
   return StaysInTargetLane(ego, chosen);

@@ -390,7 +390,7 @@ class MergingModel {
   /// gap braking at `braking` [m/s^2] (actions.brake_for_leader, the brake action's legality).
   bool LeaderNeedsBraking(const Ego& ego, const State& state, double braking) const;
   /// Whether after `action` the ego can still stop before its lane's stop point at the set's
-  /// strongest braking, or could not already (actions.keep_stoppable).
+  /// strongest braking, or could not already; always without actions.keep_stoppable.
   bool KeepsStoppable(const Ego& ego, const Action& action) const;
   bool CollidesAt(const Ego& ego, double dtheta, const State& state) const;
   bool CollidesDuring(const Ego& ego, const EgoMotion& motion, double dtheta, const State& state,
