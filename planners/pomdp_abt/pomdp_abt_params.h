@@ -244,17 +244,17 @@ struct PomdpAbtRewardSettings {
 
   template <typename Archive>
   void Serialize(Archive* a) {
-    a->Visit("R_crash", &R_crash, yaml::NonNegative());
-    a->Visit("R_acc", &R_acc, yaml::NonNegative());
-    a->Visit("R_steer_per_deg2", &R_steer_per_deg2, yaml::NonNegative());
-    a->Visit("R_vel", &R_vel, yaml::NonNegative());
-    a->Visit("R_center", &R_center, yaml::NonNegative());
-    a->Visit("R_cst", &R_cst, yaml::NonNegative());
-    a->Visit("R_end", &R_end, yaml::NonNegative());
-    a->Visit("R_dist", &R_dist, yaml::NonNegative());
-    a->Visit("R_h", &R_h, yaml::NonNegative());
-    a->Visit("v_des_mps", &v_des, yaml::Positive());
-    a->Visit("min_time_left_s", &min_time_left, yaml::Positive());
+    a->Visit("R_crash", &R_crash, yaml::NonNegative(), yaml::Finite());
+    a->Visit("R_acc", &R_acc, yaml::NonNegative(), yaml::Finite());
+    a->Visit("R_steer_per_deg2", &R_steer_per_deg2, yaml::NonNegative(), yaml::Finite());
+    a->Visit("R_vel", &R_vel, yaml::NonNegative(), yaml::Finite());
+    a->Visit("R_center", &R_center, yaml::NonNegative(), yaml::Finite());
+    a->Visit("R_cst", &R_cst, yaml::NonNegative(), yaml::Finite());
+    a->Visit("R_end", &R_end, yaml::NonNegative(), yaml::Finite());
+    a->Visit("R_dist", &R_dist, yaml::NonNegative(), yaml::Finite());
+    a->Visit("R_h", &R_h, yaml::NonNegative(), yaml::Finite());
+    a->Visit("v_des_mps", &v_des, yaml::Positive(), yaml::Finite());
+    a->Visit("min_time_left_s", &min_time_left, yaml::Positive(), yaml::Finite());
     a->Visit("crash_substeps", &crash_substeps, yaml::InRange{1.0, 100.0});
     a->Visit("collision_margin_m", &collision_margin, yaml::InRange{0.0, 5.0});
     a->Visit("lane_end_stop", &lane_end_stop);
