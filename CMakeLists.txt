@@ -57,6 +57,7 @@ include(cmake/MergeHardening.cmake)
 # Every target includes from the repository root: #include "models/lane.h".
 set(MERGE_SOURCE_ROOT ${CMAKE_CURRENT_SOURCE_DIR})
 
+add_subdirectory(utilities)
 add_subdirectory(models)
 add_subdirectory(scenarios)
 add_subdirectory(planners)

@@ -13,7 +13,7 @@
 #include <random>
 
 #include "scenarios/exid_recording.h"
-#include "scenarios/yaml_fields.h"
+#include "utilities/yaml_fields.h"
 
 namespace merge {
 namespace {

@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "scenarios/scenario.h"
-#include "scenarios/seeds.h"
+#include "utilities/seeds.h"
 #include "scenarios/simulator.h"
 
 namespace merge {

@@ -14,7 +14,7 @@
 #include "planners/registry.h"
 #include "scenarios/mining/scenario_index.h"
 #include "scenarios/suite/suite.h"
-#include "scenarios/seeds.h"
+#include "utilities/seeds.h"
 
 namespace merge {
 namespace {

@@ -80,7 +80,7 @@
 #include "experiments/paper_tables.h"
 #include "scenarios/scenario.h"
 #include "scenarios/simulator.h"
-#include "scenarios/yaml_fields.h"
+#include "utilities/yaml_fields.h"
 
 namespace merge {
 

@@ -29,7 +29,7 @@
 #include "experiments/tables.h"
 #include "metrics/run_metrics.h"
 #include "planners/registry.h"
-#include "scenarios/seeds.h"
+#include "utilities/seeds.h"
 
 namespace merge {
 namespace {

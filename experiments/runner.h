@@ -18,7 +18,7 @@
 // Parallel runs (--jobs, TBB): each run is one task on one thread (a planner's own code stays
 // single-threaded so planning times stay comparable); the results do not depend on the number of
 // jobs apart from the wall-clock columns. Runs are independent: a fresh planner per run, seeded
-// streams (scenarios/seeds.h), the loaded scenario shared read-only.
+// streams (utilities/seeds.h), the loaded scenario shared read-only.
 //
 // --resume: rows already in runs.csv with this config's hash are kept and their runs skipped; a
 // row of another hash is an error (the config changed: use another folder). --isolate: every run

@@ -16,7 +16,7 @@
 #include <string_view>
 #include <vector>
 
-#include "scenarios/file_io.h"  // WriteFileAtomically, used with these tables
+#include "utilities/file_io.h"  // WriteFileAtomically, used with these tables
 
 namespace merge {
 

@@ -13,7 +13,7 @@
 #include "experiments/paper_tables.h"
 #include "metrics/run_metrics.h"
 #include "metrics/statistics.h"
-#include "scenarios/seeds.h"
+#include "utilities/seeds.h"
 
 namespace merge {
 namespace {

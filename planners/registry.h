@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "planners/planner.h"
-#include "scenarios/yaml_fields.h"
+#include "utilities/yaml_fields.h"
 
 namespace merge {
 

@@ -4,7 +4,7 @@
 #include <utility>
 
 #include "planners/pomdp_abt/paper_reward.h"
-#include "scenarios/seeds.h"
+#include "utilities/seeds.h"
 
 namespace merge::python {
 

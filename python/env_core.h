@@ -3,7 +3,7 @@
 // (scenarios/simulator.h) stepped one control period per call, with the observation arrays
 // (scenarios/observation_features.h) and the paper's reward (planners/pomdp_abt/paper_reward.h).
 // Episode `run` of experiment seed `seed` draws its observation noise and traffic drivers from
-// the streams the runner uses for run `run` of the scenario (scenarios/seeds.h), so a policy
+// the streams the runner uses for run `run` of the scenario (utilities/seeds.h), so a policy
 // run here and the same policy run by run_experiment give the same trace.
 
 #include <cstdint>

@@ -25,7 +25,7 @@
 
 #include "models/road.h"
 #include "scenarios/exid_recording.h"
-#include "scenarios/yaml_fields.h"
+#include "utilities/yaml_fields.h"
 
 namespace merge {
 

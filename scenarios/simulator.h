@@ -56,7 +56,7 @@ struct SimulationSettings {
   /// scenario's `traffic` mapping (ScenarioSpec::traffic) is applied on top of this.
   TrafficSettings traffic;
   /// Seed of the traffic model's drivers: TrafficSeed(experiment seed, scenario, run)
-  /// (scenarios/seeds.h), the same for every planner (paired runs). Unused in replay mode.
+  /// (utilities/seeds.h), the same for every planner (paired runs). Unused in replay mode.
   std::uint64_t traffic_seed = 0;
   /// Run the traffic alone: no ego and no controller; the replaced human's track is one of the
   /// traffic's vehicles (replayed, or model-driven in reactive / hybrid mode). The trace's ego

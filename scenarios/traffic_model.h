@@ -85,7 +85,7 @@
 #include "models/mobil.h"
 #include "models/road.h"
 #include "scenarios/trace.h"
-#include "scenarios/yaml_fields.h"
+#include "utilities/yaml_fields.h"
 #include "scenarios/yielding.h"
 
 namespace merge {

@@ -24,7 +24,7 @@
 #include <string>
 
 #include "models/idm.h"
-#include "scenarios/yaml_fields.h"
+#include "utilities/yaml_fields.h"
 
 namespace merge {
 

@@ -11,6 +11,7 @@ function(merge_add_test_dir dir)
   endforeach()
 endfunction()
 
+merge_add_test_dir(utilities merge::utilities)
 merge_add_test_dir(models merge::models fcl)
 merge_add_test_dir(scenarios merge::scenarios)
 merge_add_test_dir(scenarios/mining merge::scenarios)

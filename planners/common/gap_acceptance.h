@@ -40,7 +40,7 @@
 #include <string>
 
 #include "planners/common/lane_traffic.h"
-#include "scenarios/yaml_fields.h"
+#include "utilities/yaml_fields.h"
 
 namespace merge {
 

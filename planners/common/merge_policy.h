@@ -43,7 +43,7 @@
 #include "models/idm.h"
 #include "planners/common/gap_acceptance.h"
 #include "planners/common/merge_scene.h"
-#include "scenarios/yaml_fields.h"
+#include "utilities/yaml_fields.h"
 
 namespace merge {
 

@@ -28,7 +28,7 @@
 
 #include "planners/common/merge_policy.h"
 #include "planners/planner.h"
-#include "scenarios/yaml_fields.h"
+#include "utilities/yaml_fields.h"
 
 namespace merge {
 

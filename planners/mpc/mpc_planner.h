@@ -70,7 +70,7 @@
 
 #include "planners/mpc/mpc_problem.h"
 #include "planners/planner.h"
-#include "scenarios/yaml_fields.h"
+#include "utilities/yaml_fields.h"
 
 namespace merge {
 

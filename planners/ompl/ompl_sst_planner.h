@@ -73,7 +73,7 @@
 #include "planners/common/merge_policy.h"
 #include "planners/ompl/space_time_merge.h"
 #include "planners/planner.h"
-#include "scenarios/yaml_fields.h"
+#include "utilities/yaml_fields.h"
 
 namespace merge {
 

@@ -36,7 +36,7 @@
 #include "planners/common/merge_policy.h"
 #include "planners/common/rollout.h"
 #include "planners/planner.h"
-#include "scenarios/yaml_fields.h"
+#include "utilities/yaml_fields.h"
 
 namespace merge {
 

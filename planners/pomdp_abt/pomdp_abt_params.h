@@ -37,7 +37,7 @@
 
 #include "planners/pomdp_abt/solver/solver_params.h"
 #include "scenarios/traffic_model.h"
-#include "scenarios/yaml_fields.h"
+#include "utilities/yaml_fields.h"
 #include "scenarios/yielding.h"
 
 namespace merge {

@@ -62,7 +62,7 @@
 #include "planners/pomdp_abt/merging_model.h"
 #include "planners/pomdp_abt/pomdp_abt_params.h"
 #include "planners/pomdp_abt/solver/abt_solver.h"
-#include "scenarios/yaml_fields.h"
+#include "utilities/yaml_fields.h"
 
 namespace merge {
 

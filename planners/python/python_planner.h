@@ -25,7 +25,7 @@
 #include <memory>
 
 #include "planners/planner.h"
-#include "scenarios/yaml_fields.h"
+#include "utilities/yaml_fields.h"
 
 namespace merge {
 

@@ -11,7 +11,7 @@
 #include <sstream>
 
 #include "scenarios/scenario.h"
-#include "scenarios/yaml_fields.h"
+#include "utilities/yaml_fields.h"
 
 namespace merge::mining {
 namespace fs = std::filesystem;

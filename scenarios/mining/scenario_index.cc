@@ -12,7 +12,7 @@
 #include <system_error>
 #include <utility>
 
-#include "scenarios/yaml_fields.h"
+#include "utilities/yaml_fields.h"
 
 namespace merge {
 

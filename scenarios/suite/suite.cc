@@ -17,8 +17,8 @@
 #include <thread>
 
 #include "scenarios/exid_recording.h"
-#include "scenarios/file_io.h"
-#include "scenarios/seeds.h"
+#include "utilities/file_io.h"
+#include "utilities/seeds.h"
 #include "scenarios/synthetic/sampling.h"
 #include "scenarios/synthetic/track_writer.h"
 

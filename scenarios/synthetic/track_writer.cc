@@ -10,7 +10,7 @@
 
 #include "models/collision.h"
 #include "scenarios/synthetic/sampling.h"
-#include "scenarios/yaml_fields.h"
+#include "utilities/yaml_fields.h"
 
 namespace merge::synthetic {
 namespace {

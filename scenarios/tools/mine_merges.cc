@@ -21,7 +21,7 @@
 #include <set>
 #include <sstream>
 
-#include "scenarios/file_io.h"
+#include "utilities/file_io.h"
 #include "scenarios/mining/merge_miner.h"
 
 namespace fs = std::filesystem;

@@ -7,7 +7,7 @@
 
 #include <yaml-cpp/yaml.h>
 
-#include "scenarios/yaml_fields.h"
+#include "utilities/yaml_fields.h"
 
 namespace merge {
 

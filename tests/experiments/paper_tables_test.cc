@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "experiments/experiment_config.h"
-#include "scenarios/yaml_fields.h"
+#include "utilities/yaml_fields.h"
 #include "tests/experiments/experiments_test_util.h"
 
 namespace merge {

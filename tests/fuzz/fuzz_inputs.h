@@ -48,7 +48,7 @@
 #include "scenarios/lanelet2_map.h"
 #include "scenarios/road_builder.h"
 #include "scenarios/scenario.h"
-#include "scenarios/yaml_fields.h"
+#include "utilities/yaml_fields.h"
 
 #ifndef MERGE_SOURCE_DIR
 #error "MERGE_SOURCE_DIR (the repository root) must be defined"

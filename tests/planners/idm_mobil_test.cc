@@ -16,7 +16,7 @@
 #include "models/collision.h"
 #include "models/vehicle_models.h"
 #include "planners/registry.h"
-#include "scenarios/yaml_fields.h"
+#include "utilities/yaml_fields.h"
 #include "tests/common/on_ramp.h"
 
 namespace merge {

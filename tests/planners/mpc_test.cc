@@ -19,7 +19,7 @@
 #include "models/vehicle_models.h"
 #include "planners/mpc/mpc_problem.h"
 #include "planners/registry.h"
-#include "scenarios/yaml_fields.h"
+#include "utilities/yaml_fields.h"
 #include "tests/common/on_ramp.h"
 
 namespace merge {

@@ -17,7 +17,7 @@
 #include "planners/ompl/ompl_sst_planner.h"
 #include "planners/ompl/space_time_merge.h"
 #include "planners/registry.h"
-#include "scenarios/yaml_fields.h"
+#include "utilities/yaml_fields.h"
 #include "tests/common/on_ramp.h"
 
 namespace merge {

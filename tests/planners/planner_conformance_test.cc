@@ -17,7 +17,7 @@
 #include "planners/planner.h"
 #include "planners/registry.h"
 #include "tests/common/planner_test_params.h"
-#include "scenarios/yaml_fields.h"
+#include "utilities/yaml_fields.h"
 #include "tests/common/on_ramp.h"
 
 namespace merge {

@@ -20,7 +20,7 @@
 #include "scenarios/lane_end_guard.h"
 #include "scenarios/scenario.h"
 #include "scenarios/simulator.h"
-#include "scenarios/yaml_fields.h"
+#include "utilities/yaml_fields.h"
 #include "tests/common/on_ramp.h"
 
 namespace merge {

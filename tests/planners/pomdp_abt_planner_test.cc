@@ -14,7 +14,7 @@
 #include "planners/registry.h"
 #include "scenarios/scenario.h"
 #include "scenarios/simulator.h"
-#include "scenarios/yaml_fields.h"
+#include "utilities/yaml_fields.h"
 #include "tests/common/on_ramp.h"
 
 namespace merge {

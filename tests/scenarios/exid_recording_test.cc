@@ -10,7 +10,7 @@
 #include <numbers>
 #include <sstream>
 
-#include "scenarios/yaml_fields.h"
+#include "utilities/yaml_fields.h"
 
 namespace merge {
 namespace {

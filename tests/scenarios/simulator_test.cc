@@ -18,7 +18,7 @@
 
 #include "models/collision.h"
 #include "scenarios/scenario.h"
-#include "scenarios/seeds.h"
+#include "utilities/seeds.h"
 #include "tests/common/shipped_scenarios.h"
 
 namespace merge {

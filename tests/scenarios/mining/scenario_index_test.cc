@@ -10,7 +10,7 @@
 
 #include <gtest/gtest.h>
 
-#include "scenarios/yaml_fields.h"
+#include "utilities/yaml_fields.h"
 
 namespace merge {
 namespace {

@@ -18,7 +18,7 @@
 
 #include "scenarios/lanelet2_map.h"
 #include "scenarios/road_builder.h"
-#include "scenarios/seeds.h"
+#include "utilities/seeds.h"
 #include "scenarios/suite/suite.h"
 #include "scenarios/synthetic/location.h"
 #include "scenarios/synthetic/sampling.h"

@@ -1,4 +1,4 @@
-#include "scenarios/seeds.h"
+#include "utilities/seeds.h"
 
 #include <array>
 #include <random>

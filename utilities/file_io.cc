@@ -1,4 +1,4 @@
-#include "scenarios/file_io.h"
+#include "utilities/file_io.h"
 
 #include <fcntl.h>
 #include <fmt/format.h>

@@ -1,4 +1,4 @@
-#include "scenarios/yaml_fields.h"
+#include "utilities/yaml_fields.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-#include "scenarios/yaml_fields.h"
+#include "utilities/yaml_fields.h"
 
 #include <fmt/format.h>
 
