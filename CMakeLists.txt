@@ -59,6 +59,7 @@ set(MERGE_SOURCE_ROOT ${CMAKE_CURRENT_SOURCE_DIR})
 
 add_subdirectory(utilities)
 add_subdirectory(models)
+add_subdirectory(recordings)
 add_subdirectory(scenarios)
 add_subdirectory(planners)
 add_subdirectory(metrics)

@@ -27,7 +27,7 @@
 #include <filesystem>
 #include <string>
 
-#include "scenarios/exid_recording.h"
+#include "recordings/exid/exid_recording.h"
 #include "scenarios/mining/merge_miner.h"
 
 namespace merge {

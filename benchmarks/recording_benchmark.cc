@@ -12,7 +12,7 @@
 #include <memory>
 #include <random>
 
-#include "scenarios/exid_recording.h"
+#include "recordings/exid/exid_recording.h"
 #include "utilities/yaml_fields.h"
 
 namespace merge {

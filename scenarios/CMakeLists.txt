@@ -12,6 +12,6 @@ add_library(merge::scenarios ALIAS merge_scenarios)
 target_compile_options(merge_scenarios PRIVATE $<$<COMPILE_LANG_AND_ID:CXX,GNU,Clang>:-ffp-contract=off>)
 target_include_directories(merge_scenarios PUBLIC ${MERGE_SOURCE_ROOT} PRIVATE ${GeographicLib_INCLUDE_DIRS})
 find_package(Threads REQUIRED)
-target_link_libraries(merge_scenarios PUBLIC merge::utilities merge::models yaml-cpp Threads::Threads PRIVATE pugixml::pugixml ${GeographicLib_LIBRARIES} fmt::fmt)
+target_link_libraries(merge_scenarios PUBLIC merge::utilities merge::models merge::recordings yaml-cpp Threads::Threads PRIVATE pugixml::pugixml ${GeographicLib_LIBRARIES} fmt::fmt)
 
 add_subdirectory(tools)

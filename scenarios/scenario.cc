@@ -2,7 +2,7 @@
 
 #include <map>
 
-#include "scenarios/road_builder.h"
+#include "recordings/lanelet2/road_builder.h"
 
 #include <fmt/format.h>
 

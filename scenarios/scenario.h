@@ -24,7 +24,7 @@
 #include <vector>
 
 #include "models/road.h"
-#include "scenarios/exid_recording.h"
+#include "recordings/exid/exid_recording.h"
 #include "utilities/yaml_fields.h"
 
 namespace merge {

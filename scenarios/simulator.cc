@@ -12,7 +12,7 @@
 
 #include "models/collision.h"
 #include "models/vehicle_models.h"
-#include "scenarios/road_builder.h"
+#include "recordings/lanelet2/road_builder.h"
 
 namespace merge {
 

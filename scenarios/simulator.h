@@ -17,7 +17,7 @@
 #include <unordered_map>
 
 #include "models/road.h"
-#include "scenarios/exid_recording.h"
+#include "recordings/exid/exid_recording.h"
 #include "scenarios/lane_end_guard.h"
 #include "scenarios/observation.h"
 #include "scenarios/scenario.h"

@@ -13,6 +13,7 @@ endfunction()
 
 merge_add_test_dir(utilities merge::utilities)
 merge_add_test_dir(models merge::models fcl)
+merge_add_test_dir(recordings merge::recordings)
 merge_add_test_dir(scenarios merge::scenarios)
 merge_add_test_dir(scenarios/mining merge::scenarios)
 merge_add_test_dir(scenarios/suite merge::scenarios)

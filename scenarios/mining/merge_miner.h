@@ -34,8 +34,8 @@
 #include <string>
 #include <vector>
 
-#include "scenarios/exid_recording.h"
-#include "scenarios/road_builder.h"
+#include "recordings/exid/exid_recording.h"
+#include "recordings/lanelet2/road_builder.h"
 
 namespace merge::mining {
 

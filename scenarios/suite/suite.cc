@@ -16,7 +16,7 @@
 #include <stdexcept>
 #include <thread>
 
-#include "scenarios/exid_recording.h"
+#include "recordings/exid/exid_recording.h"
 #include "utilities/file_io.h"
 #include "utilities/seeds.h"
 #include "scenarios/synthetic/sampling.h"

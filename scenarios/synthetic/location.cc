@@ -11,7 +11,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "scenarios/road_builder.h"
+#include "recordings/lanelet2/road_builder.h"
 #include "scenarios/synthetic/sampling.h"
 
 namespace merge::synthetic {

@@ -24,8 +24,8 @@
 #include <vector>
 
 #include "models/lane.h"
-#include "scenarios/lanelet2_map.h"
-#include "scenarios/road_builder.h"
+#include "recordings/lanelet2/lanelet2_map.h"
+#include "recordings/lanelet2/road_builder.h"
 
 namespace merge::synthetic {
 

@@ -14,7 +14,7 @@
 #include <string>
 #include <vector>
 
-#include "scenarios/exid_recording.h"
+#include "recordings/exid/exid_recording.h"
 #include "scenarios/synthetic/location.h"
 #include "scenarios/synthetic/traffic_core.h"
 

@@ -11,7 +11,7 @@
 #include <utility>
 #include <vector>
 
-#include "scenarios/exid_recording.h"
+#include "recordings/exid/exid_recording.h"
 #include "scenarios/synthetic/location.h"
 #include "scenarios/synthetic/traffic_core.h"
 

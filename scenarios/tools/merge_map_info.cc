@@ -18,7 +18,7 @@
 #include <string>
 #include <vector>
 
-#include "scenarios/road_builder.h"
+#include "recordings/lanelet2/road_builder.h"
 
 namespace {
 

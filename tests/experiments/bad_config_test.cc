@@ -17,8 +17,8 @@
 
 #include "experiments/experiment_config.h"
 #include "experiments/runner.h"
-#include "scenarios/exid_recording.h"
-#include "scenarios/lanelet2_map.h"
+#include "recordings/exid/exid_recording.h"
+#include "recordings/lanelet2/lanelet2_map.h"
 #include "tests/experiments/experiments_test_util.h"
 
 namespace merge {

@@ -11,9 +11,9 @@
 #include <gtest/gtest.h>
 #include <yaml-cpp/yaml.h>
 
-#include "scenarios/exid_recording.h"
-#include "scenarios/lanelet2_map.h"
-#include "scenarios/road_builder.h"
+#include "recordings/exid/exid_recording.h"
+#include "recordings/lanelet2/lanelet2_map.h"
+#include "recordings/lanelet2/road_builder.h"
 #include "scenarios/scenario.h"
 #include "scenarios/simulator.h"
 

@@ -8,7 +8,7 @@
 #include <set>
 #include <sstream>
 
-#include "scenarios/lanelet2_map.h"
+#include "recordings/lanelet2/lanelet2_map.h"
 
 namespace merge {
 namespace {

@@ -12,7 +12,7 @@
 #include <vector>
 
 #include "scenarios/scenario.h"
-#include "tests/scenarios/osm_fixture.h"
+#include "tests/recordings/osm_fixture.h"
 
 namespace merge::mining {
 namespace {

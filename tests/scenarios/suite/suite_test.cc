@@ -16,8 +16,8 @@
 #include <set>
 #include <sstream>
 
-#include "scenarios/lanelet2_map.h"
-#include "scenarios/road_builder.h"
+#include "recordings/lanelet2/lanelet2_map.h"
+#include "recordings/lanelet2/road_builder.h"
 #include "utilities/seeds.h"
 #include "scenarios/suite/suite.h"
 #include "scenarios/synthetic/location.h"

@@ -1,4 +1,4 @@
-#include "scenarios/road_builder.h"
+#include "recordings/lanelet2/road_builder.h"
 
 #include <fmt/format.h>
 

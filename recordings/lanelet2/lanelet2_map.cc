@@ -1,4 +1,4 @@
-#include "scenarios/lanelet2_map.h"
+#include "recordings/lanelet2/lanelet2_map.h"
 
 #include <GeographicLib/Constants.hpp>
 #include <GeographicLib/UTMUPS.hpp>

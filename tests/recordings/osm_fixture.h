@@ -16,7 +16,7 @@
 
 #include <gtest/gtest.h>
 
-#include "scenarios/lanelet2_map.h"
+#include "recordings/lanelet2/lanelet2_map.h"
 
 namespace merge::testing {
 

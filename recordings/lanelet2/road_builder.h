@@ -37,7 +37,7 @@
 #include <vector>
 
 #include "models/road.h"
-#include "scenarios/lanelet2_map.h"
+#include "recordings/lanelet2/lanelet2_map.h"
 
 namespace merge {
 

@@ -1,4 +1,4 @@
-#include "scenarios/exid_recording.h"
+#include "recordings/exid/exid_recording.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>

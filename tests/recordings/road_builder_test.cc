@@ -1,4 +1,4 @@
-#include "scenarios/road_builder.h"
+#include "recordings/lanelet2/road_builder.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "tests/scenarios/osm_fixture.h"
+#include "tests/recordings/osm_fixture.h"
 
 namespace merge {
 namespace {

@@ -1,4 +1,4 @@
-#include "scenarios/lanelet2_map.h"
+#include "recordings/lanelet2/lanelet2_map.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -8,7 +8,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "tests/scenarios/osm_fixture.h"
+#include "tests/recordings/osm_fixture.h"
 
 namespace merge {
 namespace {
