@@ -11,7 +11,7 @@
 
 #include "scenarios/scenario.h"
 #include "utilities/seeds.h"
-#include "scenarios/simulator.h"
+#include "simulation/simulator.h"
 
 namespace merge {
 namespace {

@@ -1,7 +1,7 @@
 # The paper experiment (configs/paper.yaml) with hybrid traffic (issue 9): every other vehicle
 # replays its recorded track until the ego comes within interaction_distance_m of it in its lane or
 # a neighbour lane, then IDM / MOBIL drive it from its state at that moment
-# (scenarios/traffic_model.h). Needs the runner's `traffic` key (issue 9).
+# (simulation/traffic_model.h). Needs the runner's `traffic` key (issue 9).
 name: paper_hybrid
 seed: 1
 runs: 30
@@ -17,7 +17,7 @@ vehicle_limits:
   a_max_mps2: 2.0
   dtheta_max_deg: 5.0
 write_traces: true
-traffic:                       # TrafficSettings (scenarios/traffic_model.h); unlisted keys keep defaults
+traffic:                       # TrafficSettings (simulation/traffic_model.h); unlisted keys keep defaults
   mode: hybrid
   interaction_distance_m: 50   # hybrid: switch to the model when the ego is this close
   # Per-vehicle drivers, drawn from each run's traffic seed (TrafficSeed(seed, scenario, run)):

@@ -1,5 +1,5 @@
 # The paper experiment (configs/paper.yaml) with reactive traffic (issue 9): every other vehicle
-# starts from its recorded state and is driven by IDM / MOBIL (scenarios/traffic_model.h), so it
+# starts from its recorded state and is driven by IDM / MOBIL (simulation/traffic_model.h), so it
 # reacts to the ego. Compare its tables with results/paper/ to see how the ranking of planners
 # changes between replay and reactive traffic. Needs the runner's `traffic` key (issue 9).
 name: paper_reactive
@@ -17,7 +17,7 @@ vehicle_limits:
   a_max_mps2: 2.0
   dtheta_max_deg: 5.0
 write_traces: true
-traffic:                       # TrafficSettings (scenarios/traffic_model.h); unlisted keys keep defaults
+traffic:                       # TrafficSettings (simulation/traffic_model.h); unlisted keys keep defaults
   mode: reactive
   interaction_distance_m: 50   # hybrid: switch to the model when the ego is this close
   # Per-vehicle drivers, drawn from each run's traffic seed (TrafficSeed(seed, scenario, run)):

@@ -1,6 +1,6 @@
 # The suite's congested regime on the dev split (issue 22) with reactive traffic: every other
 # vehicle driven by IDM/MOBIL from its recorded state, followers yielding to a signalling merger
-# (scenarios/yielding.h). Replace the traffic line by
+# (models/yielding.h). Replace the traffic line by
 #   traffic: {mode: reactive, yielding: false}
 # for the same traffic without yielding.
 #

@@ -2,7 +2,7 @@
 # on it): 36 stop-and-go merges, 1 run each, every planner with its defaults, reactive traffic.
 # suite_congested_test_replay.yaml is the same with replayed traffic
 # (reactive: every other vehicle by IDM/MOBIL from its recorded state, followers yielding to a
-# signalling merger, scenarios/yielding.h).
+# signalling merger, models/yielding.h).
 #   ./build/experiments/run_experiment configs/suite_congested_test_reactive.yaml
 name: suite_congested_test_reactive
 seed: 1

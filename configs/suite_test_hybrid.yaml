@@ -1,5 +1,5 @@
 # The suite's test split with hybrid traffic: every other vehicle replays its recording until the ego
-# comes within 50 m, then drives by IDM/MOBIL from its recorded state (scenarios/traffic_model.h),
+# comes within 50 m, then drives by IDM/MOBIL from its recorded state (simulation/traffic_model.h),
 # so followers react to the ego (replay cannot: a replayed follower drives into an ego that is
 # slower than the human it replaced). Otherwise as suite_test.yaml.
 name: suite_test_hybrid

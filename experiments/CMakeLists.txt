@@ -9,7 +9,7 @@ list(REMOVE_ITEM MERGE_EXPERIMENTS_SOURCES ${MERGE_EXPERIMENTS_TOOLS})
 add_library(merge_experiments ${MERGE_EXPERIMENTS_SOURCES})
 add_library(merge::experiments ALIAS merge_experiments)
 target_include_directories(merge_experiments PUBLIC ${MERGE_SOURCE_ROOT})
-target_link_libraries(merge_experiments PUBLIC merge::planners merge::metrics merge::scenarios
+target_link_libraries(merge_experiments PUBLIC merge::planners merge::metrics merge::simulation merge::scenarios
                       PRIVATE fmt::fmt TBB::tbb)
 target_compile_definitions(merge_experiments PRIVATE MERGE_SOURCE_DIR="${MERGE_SOURCE_ROOT}")
 

@@ -14,8 +14,8 @@
 //   vehicle_limits: {a_min_mps2: -4, a_max_mps2: 2, dtheta_max_deg: 5}
 //   write_traces: true
 //   lane_end_guard: true        # the simulator's last-resort lane-end check (default true;
-//                               # scenarios/lane_end_guard.h), counted in safety_overrides
-//   traffic: {mode: replay}     # or reactive / hybrid: TrafficSettings (scenarios/traffic_model.h)
+//                               # simulation/lane_end_guard.h), counted in safety_overrides
+//   traffic: {mode: replay}     # or reactive / hybrid: TrafficSettings (simulation/traffic_model.h)
 //   reference: human            # compare.md's reference (default: the first planner)
 //   tables:                     # optional: the paper tables (experiments/paper_tables.h)
 //     columns: [success, at_fault, merge_time, min_ttc, plan_p95]
@@ -79,7 +79,7 @@
 
 #include "experiments/paper_tables.h"
 #include "scenarios/scenario.h"
-#include "scenarios/simulator.h"
+#include "simulation/simulator.h"
 #include "utilities/yaml_fields.h"
 
 namespace merge {

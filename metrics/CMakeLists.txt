@@ -3,4 +3,4 @@ file(GLOB MERGE_METRICS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.
 add_library(merge_metrics ${MERGE_METRICS_SOURCES})
 add_library(merge::metrics ALIAS merge_metrics)
 target_include_directories(merge_metrics PUBLIC ${MERGE_SOURCE_ROOT})
-target_link_libraries(merge_metrics PUBLIC merge::scenarios)
+target_link_libraries(merge_metrics PUBLIC merge::simulation)

@@ -1,6 +1,6 @@
 #pragma once
 // Per-run metrics of a closed-loop run (issue 3, "Metrics"), computed from the SimulationTrace
-// alone (scenarios/trace.h), the same way for every planner and for the recorded human.
+// alone (simulation/trace.h), the same way for every planner and for the recorded human.
 //
 // Conventions (all SI; names carry the unit):
 // - NaN means "not defined for this run" (e.g. merge_time_s when the ego never merged, timing
@@ -41,7 +41,7 @@
 #include <utility>
 #include <vector>
 
-#include "scenarios/trace.h"
+#include "simulation/trace.h"
 
 namespace merge {
 
@@ -175,7 +175,7 @@ struct RunMetrics {
   double mean_speed_mps = kNaN;
   double speed_rms_error_mps = kNaN;  ///< sqrt(mean (v - trace.v_des)^2)
 
-  // --- Reactive traffic (scenarios/traffic_model.h; from the trace's model-driven vehicles) ---
+  // --- Reactive traffic (simulation/traffic_model.h; from the trace's model-driven vehicles) ---
   std::string traffic = "replay";  ///< trace.traffic: replay, reactive or hybrid
   /// The hardest deceleration the ego imposed on its new follower [m/s^2, >= 0]: max over steps
   /// and model-driven vehicles in the target lane whose binding IDM leader was the ego
@@ -196,7 +196,7 @@ struct RunMetrics {
   int sim_steps = 0;           ///< simulation steps (ego.size() - 1)
   int clamped_controls = 0;    ///< calls whose control was clamped
   /// Calls whose acceleration the simulator's lane-end check replaced by braking
-  /// (scenarios/lane_end_guard.h): the planner would have run off the end of its lane.
+  /// (simulation/lane_end_guard.h): the planner would have run off the end of its lane.
   int safety_overrides = 0;
   int plan_errors = 0;         ///< calls with status kError
   int plan_timeouts = 0;       ///< calls with status kTimeout (wall-clock: a timing column)

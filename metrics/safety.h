@@ -6,7 +6,7 @@
 #include <vector>
 
 #include "models/collision.h"
-#include "scenarios/trace.h"
+#include "simulation/trace.h"
 
 namespace merge {
 

@@ -8,7 +8,7 @@ file(GLOB MERGE_PLANNERS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*
 add_library(merge_planners ${MERGE_PLANNERS_SOURCES})
 add_library(merge::planners ALIAS merge_planners)
 target_include_directories(merge_planners PUBLIC ${MERGE_SOURCE_ROOT})
-target_link_libraries(merge_planners PUBLIC merge::scenarios yaml-cpp)
+target_link_libraries(merge_planners PUBLIC merge::observation merge::utilities merge::models yaml-cpp)
 
 file(GLOB MERGE_PLANNER_FOLDERS LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/*)
 foreach(folder IN LISTS MERGE_PLANNER_FOLDERS)

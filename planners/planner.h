@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "scenarios/observation.h"
+#include "simulation/observation.h"
 
 namespace merge {
 

@@ -1,7 +1,7 @@
 #pragma once
 // The C++ half of merge_bench.Env (issue 21): one scenario's closed-loop simulation
-// (scenarios/simulator.h) stepped one control period per call, with the observation arrays
-// (scenarios/observation_features.h) and the paper's reward (planners/pomdp_abt/paper_reward.h).
+// (simulation/simulator.h) stepped one control period per call, with the observation arrays
+// (simulation/observation_features.h) and the paper's reward (planners/pomdp_abt/paper_reward.h).
 // Episode `run` of experiment seed `seed` draws its observation noise and traffic drivers from
 // the streams the runner uses for run `run` of the scenario (utilities/seeds.h), so a policy
 // run here and the same policy run by run_experiment give the same trace.
@@ -12,8 +12,8 @@
 
 #include "metrics/run_metrics.h"
 #include "planners/pomdp_abt/pomdp_abt_params.h"
-#include "scenarios/observation_features.h"
-#include "scenarios/simulator.h"
+#include "simulation/observation_features.h"
+#include "simulation/simulator.h"
 
 namespace merge::python {
 

@@ -18,7 +18,7 @@
 #include "planners/python/python_convert.h"
 #include "python/env_core.h"
 #include "scenarios/scenario.h"
-#include "scenarios/traffic_model.h"
+#include "simulation/traffic_model.h"
 
 namespace py = pybind11;
 

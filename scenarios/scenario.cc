@@ -10,7 +10,7 @@
 #include <cmath>
 #include <optional>
 
-#include "scenarios/traffic_model.h"
+#include "scenarios/traffic_settings.h"
 
 namespace merge {
 

@@ -41,7 +41,7 @@ struct ScenarioSpec {
   int start_frame = 0;                   ///< first simulated frame; the ego track exists there
   double duration_s = 0.0;               ///< simulated time [s], > 0
   std::int64_t target_lanelet_id = -1;   ///< a lanelet of the target lane
-  /// Optional `traffic` mapping: keys of TrafficSettings (scenarios/traffic_model.h) overriding
+  /// Optional `traffic` mapping: keys of TrafficSettings (simulation/traffic_model.h) overriding
   /// the experiment's traffic for this scenario. Read by LoadScenario beside Serialize and
   /// validated there (so files without it, e.g. the generator's, read and write unchanged);
   /// applied by the simulator (ApplyTrafficOverride). Absent: no override.

@@ -1,6 +1,7 @@
-// The settings half of scenarios/traffic_model.h: mode names, distributions, TrafficSettings
-// validation and overrides, drawing a driver, overlapping pairs. The model is traffic_model.cc.
-#include "scenarios/traffic_model.h"
+// Traffic settings (traffic_settings.h): mode names, distributions, TrafficSettings validation
+// and overrides. Drawing a driver from them and the reactive traffic model are the simulation's
+// (simulation/traffic_drivers.cc, simulation/traffic_model.cc).
+#include "scenarios/traffic_settings.h"
 
 #include <algorithm>
 #include <cmath>
@@ -8,8 +9,7 @@
 
 #include <fmt/format.h>
 
-#include "models/collision.h"
-#include "scenarios/synthetic/sampling.h"
+#include "utilities/sampling.h"
 
 namespace merge {
 namespace {
@@ -57,23 +57,6 @@ const std::vector<yaml::EnumName<TrafficMode>>& TrafficModeNames() {
       {"reactive", TrafficMode::kReactive},
       {"hybrid", TrafficMode::kHybrid}};
   return names;
-}
-
-double ClampedNormalDistribution::Sample(std::mt19937_64& rng) const {
-  return synthetic::ClampedNormal(rng, mean, sd, min, max);
-}
-
-bool ClampedNormalDistribution::IsValid(std::string* error) const {
-  auto fail = [error](const char* message) {
-    if (error != nullptr) *error = message;
-    return false;
-  };
-  if (!std::isfinite(mean) || !std::isfinite(sd) || !std::isfinite(min) || !std::isfinite(max)) {
-    return fail("mean, sd, min and max must be finite");
-  }
-  if (sd < 0.0) return fail("sd must be >= 0");
-  if (!(min <= mean && mean <= max)) return fail("min <= mean <= max must hold");
-  return true;
 }
 
 IdmParams TrafficSettings::Idm(double v_des, double tau) const {
@@ -138,49 +121,6 @@ TrafficSettings ApplyTrafficOverride(const TrafficSettings& base,
                           "valid traffic settings", error);
   }
   return out;
-}
-
-TrafficDriver DrawTrafficDriver(const TrafficSettings& settings, double recorded_mean_speed,
-                                std::uint64_t traffic_seed, int track_id) {
-  std::seed_seq sequence{static_cast<std::uint32_t>(traffic_seed & 0xffffffffu),
-                         static_cast<std::uint32_t>(traffic_seed >> 32),
-                         static_cast<std::uint32_t>(track_id)};
-  std::mt19937_64 rng(sequence);
-  TrafficDriver driver;
-  driver.desired_speed_factor = settings.desired_speed_factor.Sample(rng);
-  const double tau = settings.time_headway.Sample(rng);
-  const double politeness = settings.politeness.Sample(rng);
-  driver.lane_change_duration = settings.lane_change_duration.Sample(rng);
-  driver.yield_decel = settings.yield_decel.Sample(rng);
-  driver.idm =
-      settings.Idm(std::max(recorded_mean_speed, 1.0) * driver.desired_speed_factor, tau);
-  driver.mobil.politeness = politeness;
-  driver.mobil.b_safe = settings.b_safe;
-  driver.mobil.threshold = settings.threshold;
-  driver.mobil.bias = settings.keep_right_bias;
-  driver.mobil.preferred_side =
-      settings.keep_right_bias > 0.0 ? std::optional<Side>(Side::kRight) : std::nullopt;
-  return driver;
-}
-
-std::vector<std::pair<int, int>> OverlappingTrafficPairs(const std::vector<AgentSample>& agents) {
-  std::vector<std::pair<int, int>> pairs;
-  for (std::size_t i = 0; i < agents.size(); ++i) {
-    const AgentSample& a = agents[i];
-    const double ra = 0.5 * std::hypot(a.length, a.width);
-    for (std::size_t j = i + 1; j < agents.size(); ++j) {
-      const AgentSample& b = agents[j];
-      if (!a.reactive && !b.reactive) continue;
-      const double reach = ra + 0.5 * std::hypot(b.length, b.width);
-      const double dx = a.x - b.x, dy = a.y - b.y;
-      if (dx * dx + dy * dy > reach * reach) continue;
-      if (BoxesOverlap(OrientedBox{Vec2(a.x, a.y), a.heading, a.length, a.width},
-                       OrientedBox{Vec2(b.x, b.y), b.heading, b.length, b.width})) {
-        pairs.emplace_back(std::min(a.track_id, b.track_id), std::max(a.track_id, b.track_id));
-      }
-    }
-  }
-  return pairs;
 }
 
 }  // namespace merge

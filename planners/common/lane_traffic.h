@@ -6,7 +6,7 @@
 #include <vector>
 
 #include "models/lane.h"
-#include "scenarios/observation.h"
+#include "simulation/observation.h"
 
 namespace merge {
 

@@ -11,7 +11,7 @@
 #include "models/road.h"
 #include "planners/common/gaps.h"
 #include "planners/common/lane_traffic.h"
-#include "scenarios/observation.h"
+#include "simulation/observation.h"
 
 namespace merge {
 

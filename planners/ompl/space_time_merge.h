@@ -18,7 +18,7 @@
 #include "models/idm.h"
 #include "models/road.h"
 #include "models/vehicle_models.h"
-#include "scenarios/observation.h"
+#include "simulation/observation.h"
 
 namespace merge {
 

@@ -9,7 +9,7 @@
 
 #include "models/collision.h"
 #include "planners/pomdp_abt/paper_reward.h"
-#include "scenarios/lane_end_guard.h"
+#include "simulation/lane_end_guard.h"
 
 static_assert(merge::kMaxVehicles == 24,
               "PomdpAbtBeliefSettings::max_vehicles is bounded by kMaxVehicles");

@@ -41,7 +41,7 @@
 //
 //    With yielding.enabled (issue 22, not in the paper; pomdp_abt_params.h) a vehicle of the
 //    target lane behind the ego, while the ego is in a lane next to it that ends, also follows the
-//    ego when it yields to it (scenarios/yielding.h's test, the ego's held and chosen heading
+//    ego when it yields to it (models/yielding.h's test, the ego's held and chosen heading
 //    offsets as its signal), braking at most at the vehicle's yield deceleration, which each
 //    particle draws per vehicle (0: the driver does not yield).
 //
@@ -119,7 +119,7 @@
 // Dtheta_max the largest |Dtheta| of the action set, v_0 floored at 0.1 m/s, r_crash with the
 // state's held Dtheta. No state is terminal. Not in the paper (issue 22, reward.lane_end_stop):
 // h also counts -R_crash when the ego, in a lane that ends, cannot stop before the lane's stop
-// point (scenarios/lane_end_guard.h) braking at the action set's strongest deceleration, in the
+// point (simulation/lane_end_guard.h) braking at the action set's strongest deceleration, in the
 // model's own 1 s steps (ModelStopDistance); the action set has braking actions more
 // (actions.brake_mps2, -4 m/s^2 with each heading offset of the set, or straight ahead only
 // without actions.brake_steers), legal only where stopping there needs more than
@@ -164,7 +164,7 @@
 #include "planners/pomdp_abt/pomdp_abt_params.h"
 #include "planners/pomdp_abt/solver/model.h"
 #include "planners/pomdp_abt/solver/random.h"
-#include "scenarios/observation.h"
+#include "simulation/observation.h"
 
 namespace merge {
 

@@ -36,9 +36,9 @@
 #include <vector>
 
 #include "planners/pomdp_abt/solver/solver_params.h"
-#include "scenarios/traffic_model.h"
+#include "utilities/sampling.h"
 #include "utilities/yaml_fields.h"
-#include "scenarios/yielding.h"
+#include "models/yielding.h"
 
 namespace merge {
 
@@ -231,7 +231,7 @@ struct PomdpAbtRewardSettings {
   double collision_margin = 0.3;
   /// Not in the paper (issue 22; false is its heuristic): the heuristic h(s) also counts
   /// r_crash when the ego is in a lane that ends (not the target lane) and cannot stop before
-  /// the lane's stop point (scenarios/lane_end_guard.h: where the taper gets narrower than the
+  /// the lane's stop point (simulation/lane_end_guard.h: where the taper gets narrower than the
   /// ego) braking at the action set's strongest deceleration. Episodes end after the first new
   /// action, mostly a few steps deep, so without it a state already doomed to run off the lane
   /// looked as good as any until the crash came within the episode. Key lane_end_stop.
@@ -307,7 +307,7 @@ struct PomdpAbtIdmSettings {
 /// predicts no gap ever opens, and the planner waits at the lane's end or forces its way in.
 /// With `enabled`, a modelled vehicle in the target lane behind the ego, while the ego is in a
 /// lane next to it that ends, yields as the reactive traffic's drivers do
-/// (scenarios/yielding.h, the same test and defaults): when the ego signals (noses in by
+/// (models/yielding.h, the same test and defaults): when the ego signals (noses in by
 /// nose_in_offset_m or nose_in_heading_deg towards the target lane, with the held or the chosen
 /// heading offset, or is within zipper_zone_m of where its lane ends), is within yield_range_m
 /// ahead, not more than yield_max_speed_difference_mps slower, and the speed difference can be

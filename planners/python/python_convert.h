@@ -8,7 +8,7 @@
 #include <pybind11/pybind11.h>
 #include <yaml-cpp/yaml.h>
 
-#include "scenarios/observation_features.h"
+#include "simulation/observation_features.h"
 
 namespace merge::python {
 

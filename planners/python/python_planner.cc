@@ -11,7 +11,7 @@
 #include "planners/python/python_convert.h"
 #include "planners/python/python_runtime.h"
 #include "planners/registry.h"
-#include "scenarios/observation_features.h"
+#include "simulation/observation_features.h"
 
 namespace py = pybind11;
 

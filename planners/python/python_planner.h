@@ -14,7 +14,7 @@
 // The class follows merge_bench.Planner (python/merge_bench/planner.py): constructed as
 // Class(params) once per run, then reset(seed, context) and plan(observation, budget) ->
 // (a, dtheta) or (a, dtheta, stats). `observation` holds the arrays of the Python environment
-// (scenarios/observation_features.h) and `time`; `budget` has time_ms and deadline
+// (simulation/observation_features.h) and `time`; `budget` has time_ms and deadline
 // (time.monotonic() seconds). An exception in Python, or a return that is not two finite
 // numbers, makes the call a planner error (the run's row says planner_error and the message).
 //

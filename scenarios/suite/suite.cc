@@ -19,7 +19,7 @@
 #include "recordings/exid/exid_recording.h"
 #include "utilities/file_io.h"
 #include "utilities/seeds.h"
-#include "scenarios/synthetic/sampling.h"
+#include "utilities/sampling.h"
 #include "scenarios/synthetic/track_writer.h"
 
 namespace merge::suite {
@@ -225,7 +225,7 @@ GeneratedSuiteRecording GenerateSuiteRecording(const SuiteRecording& spec, const
   const mining::MinerMap miner_map(synthetic::LoadedRoadOf(geometry));
   std::string reasons;
   for (int attempt = 0; attempt < params.max_attempts; ++attempt) {
-    std::mt19937_64 rng = synthetic::AttemptGenerator(params.seed, spec.recording_id, attempt);
+    std::mt19937_64 rng = sampling::AttemptGenerator(params.seed, spec.recording_id, attempt);
     try {
       synthetic::SuiteRecordingParams sim_params;
       sim_params.recording_id = spec.recording_id;

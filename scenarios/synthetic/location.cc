@@ -12,9 +12,12 @@
 #include <stdexcept>
 
 #include "recordings/lanelet2/road_builder.h"
-#include "scenarios/synthetic/sampling.h"
+#include "utilities/sampling.h"
 
 namespace merge::synthetic {
+
+using sampling::MinimumJerkBlend;
+using sampling::MinimumJerkBlendSlope;
 namespace {
 
 // Reference line samples: from kReferenceFrom (virtual straight upstream) every kReferenceStep.

@@ -7,10 +7,12 @@
 
 #include "scenarios/mining/merge_miner.h"
 #include "scenarios/synthetic/paper_traffic.h"
-#include "scenarios/synthetic/sampling.h"
+#include "utilities/sampling.h"
 #include "scenarios/synthetic/track_writer.h"
 
 namespace merge::synthetic {
+
+using sampling::AttemptGenerator;
 
 std::string ScenarioSummary::Describe() const {
   return fmt::format(

@@ -5,9 +5,13 @@
 #include <algorithm>
 #include <cmath>
 
-#include "scenarios/synthetic/sampling.h"
+#include "utilities/sampling.h"
 
 namespace merge::synthetic {
+
+using sampling::Uniform01;
+using sampling::Uniform;
+using sampling::ClampedNormal;
 
 Design DesignFor(ScenarioKind kind) {
   Design d;

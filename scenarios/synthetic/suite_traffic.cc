@@ -5,9 +5,14 @@
 #include <algorithm>
 #include <cmath>
 
-#include "scenarios/synthetic/sampling.h"
+#include "utilities/sampling.h"
 
 namespace merge::synthetic {
+
+using sampling::Uniform01;
+using sampling::Uniform;
+using sampling::ClampedNormal;
+using sampling::kPi;
 namespace {
 
 // Where traffic enters the simulation: main lanes at their SimBegin, the ramp this far before

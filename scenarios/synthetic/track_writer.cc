@@ -9,10 +9,13 @@
 #include <optional>
 
 #include "models/collision.h"
-#include "scenarios/synthetic/sampling.h"
+#include "utilities/sampling.h"
 #include "utilities/yaml_fields.h"
 
 namespace merge::synthetic {
+
+using sampling::Normal;
+using sampling::kPi;
 namespace {
 
 // Rauch-Tung-Striebel smoother with a constant-acceleration (white jerk) model for one axis of a

@@ -6,9 +6,15 @@
 #include <cmath>
 
 #include "models/collision.h"
-#include "scenarios/synthetic/sampling.h"
+#include "utilities/sampling.h"
 
 namespace merge::synthetic {
+
+using sampling::Uniform;
+using sampling::Normal;
+using sampling::ClampedNormal;
+using sampling::MinimumJerkBlend;
+using sampling::kPi;
 
 Driver SampleCar(std::mt19937_64& rng) {
   Driver d;

@@ -12,7 +12,7 @@
 
 #include "planners/pomdp_abt/pomdp_abt_planner.h"
 #include "scenarios/scenario.h"
-#include "scenarios/simulator.h"
+#include "simulation/simulator.h"
 
 namespace merge {
 namespace {

@@ -17,9 +17,9 @@
 #include "planners/pomdp_abt/pomdp_abt_params.h"
 #include "planners/pomdp_abt/solver/random.h"
 #include "planners/registry.h"
-#include "scenarios/lane_end_guard.h"
+#include "simulation/lane_end_guard.h"
 #include "scenarios/scenario.h"
-#include "scenarios/simulator.h"
+#include "simulation/simulator.h"
 #include "utilities/yaml_fields.h"
 #include "tests/common/on_ramp.h"
 

@@ -13,7 +13,7 @@
 #include "models/vehicle_models.h"
 #include "planners/registry.h"
 #include "scenarios/scenario.h"
-#include "scenarios/simulator.h"
+#include "simulation/simulator.h"
 #include "utilities/yaml_fields.h"
 #include "tests/common/on_ramp.h"
 

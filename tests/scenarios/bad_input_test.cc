@@ -15,7 +15,7 @@
 #include "recordings/lanelet2/lanelet2_map.h"
 #include "recordings/lanelet2/road_builder.h"
 #include "scenarios/scenario.h"
-#include "scenarios/simulator.h"
+#include "simulation/simulator.h"
 
 namespace merge {
 namespace {

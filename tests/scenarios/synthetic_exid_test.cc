@@ -2,7 +2,7 @@
 // committed dataset data/exid_synthetic through the map, recording and scenario readers.
 #include "scenarios/synthetic/paper_scenarios.h"
 #include "scenarios/synthetic/paper_traffic.h"
-#include "scenarios/synthetic/sampling.h"
+#include "utilities/sampling.h"
 
 #include <gtest/gtest.h>
 
@@ -19,9 +19,14 @@
 #include "recordings/lanelet2/lanelet2_map.h"
 #include "recordings/lanelet2/road_builder.h"
 #include "scenarios/scenario.h"
-#include "scenarios/simulator.h"
+#include "simulation/simulator.h"
 
 namespace merge::synthetic {
+
+using sampling::Uniform01;
+using sampling::Normal;
+using sampling::ClampedNormal;
+using sampling::MinimumJerkBlend;
 namespace {
 
 namespace fs = std::filesystem;

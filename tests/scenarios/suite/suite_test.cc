@@ -21,7 +21,7 @@
 #include "utilities/seeds.h"
 #include "scenarios/suite/suite.h"
 #include "scenarios/synthetic/location.h"
-#include "scenarios/synthetic/sampling.h"
+#include "utilities/sampling.h"
 #include "scenarios/synthetic/suite_traffic.h"
 
 namespace merge::suite {
@@ -209,7 +209,7 @@ TEST(SuiteGenerationTest, MergersTakeTheFirstGapTheirRuleAccepts) {
     synthetic::SuiteRecordingParams params;
     params.recording_id = spec.recording_id;
     params.duration = 60.0;
-    std::mt19937_64 rng = synthetic::AttemptGenerator(20261221, spec.recording_id, 0);
+    std::mt19937_64 rng = sampling::AttemptGenerator(20261221, spec.recording_id, 0);
     synthetic::SuiteTraffic traffic(location, regime, params, rng);
     traffic.Run();
     const std::vector<synthetic::Agent>& agents = traffic.agents();

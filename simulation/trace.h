@@ -54,7 +54,7 @@ struct PlanCall {
   PlanCallStatus status = PlanCallStatus::kOk;
   bool deadline_miss = false; ///< plan_ms > budget_ms
   bool clamped = false;       ///< the returned control was outside the vehicle limits
-  /// The simulator's lane-end check replaced the acceleration (scenarios/lane_end_guard.h).
+  /// The simulator's lane-end check replaced the acceleration (simulation/lane_end_guard.h).
   bool safety_override = false;
   double requested_a = 0.0, requested_dtheta = 0.0;  ///< as returned by the planner
   std::map<std::string, double> stats;  ///< planner diagnostics (tree size, episodes, ...)
@@ -77,7 +77,7 @@ struct CollisionEvent {
   std::string kind;       ///< "rear_end_by_other", "ego_front", "lateral", ...
 };
 
-/// Two non-ego vehicles overlapping (reactive / hybrid traffic; scenarios/traffic_model.h), at
+/// Two non-ego vehicles overlapping (reactive / hybrid traffic; simulation/traffic_model.h), at
 /// the first step of their contact. track_a < track_b.
 struct TrafficCollisionEvent {
   double t = 0.0;
@@ -98,7 +98,7 @@ struct SimulationTrace {
   std::vector<CollisionEvent> collisions;    ///< the first collision ends the run
   TerminationReason termination = TerminationReason::kDuration;
   std::string error_message;                 ///< for kPlannerError
-  /// Traffic mode of the run: "replay", "reactive" or "hybrid" (scenarios/traffic_model.h).
+  /// Traffic mode of the run: "replay", "reactive" or "hybrid" (simulation/traffic_model.h).
   std::string traffic = "replay";
   /// False for a run without an ego (SimulationSettings::ego_absent): the ego samples then carry
   /// only their time (lane -1) and no ego metric is meaningful.

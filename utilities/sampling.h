@@ -1,12 +1,15 @@
 #pragma once
-// Portable random sampling for the synthetic ExiD generator: every sampler uses only the bits of a
+// Portable random sampling (the synthetic ExiD generator, the reactive traffic's drivers): every sampler uses only the bits of a
 // std::mt19937_64 passed in (no std::*_distribution, whose output differs between standard
 // libraries), so the same seed writes the same recordings with every compiler.
 
 #include <cstdint>
 #include <random>
+#include <string>
 
-namespace merge::synthetic {
+#include "utilities/yaml_fields.h"
+
+namespace merge::sampling {
 
 inline constexpr double kPi = 3.14159265358979323846;
 
@@ -31,4 +34,30 @@ double MinimumJerkBlend(double u);
 /// d/du of MinimumJerkBlend (0 outside (0, 1)).
 double MinimumJerkBlendSlope(double u);
 
-}  // namespace merge::synthetic
+}  // namespace merge::sampling
+
+namespace merge {
+
+/// A normal distribution clamped to [min, max] (a draw outside is moved onto the bound). Sampled
+/// portably (Box-Muller on the generator's bits, sampling::ClampedNormal), so the same seed gives
+/// the same drivers with every standard library.
+struct ClampedNormalDistribution {
+  double mean = 0.0;
+  double sd = 0.0;   ///< >= 0; 0 always gives mean
+  double min = 0.0;  ///< <= mean
+  double max = 0.0;  ///< >= mean
+
+  double Sample(std::mt19937_64& rng) const;
+  /// Finite values, sd >= 0, min <= mean <= max; else false with *error naming the field.
+  bool IsValid(std::string* error = nullptr) const;
+
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit("mean", &mean);
+    a->Visit("sd", &sd, yaml::NonNegative());
+    a->Visit("min", &min);
+    a->Visit("max", &max);
+  }
+};
+
+}  // namespace merge

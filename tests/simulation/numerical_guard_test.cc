@@ -11,7 +11,7 @@
 #include <gtest/gtest.h>
 
 #include "scenarios/scenario.h"
-#include "scenarios/simulator.h"
+#include "simulation/simulator.h"
 
 namespace merge {
 namespace {

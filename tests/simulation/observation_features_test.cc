@@ -1,14 +1,14 @@
-// The observation arrays of the Python environment and planners (scenarios/observation_features.h)
+// The observation arrays of the Python environment and planners (simulation/observation_features.h)
 // and the stepped simulation they are read from (ClosedLoopSimulation).
 
-#include "scenarios/observation_features.h"
+#include "simulation/observation_features.h"
 
 #include <cmath>
 
 #include <gtest/gtest.h>
 
 #include "scenarios/scenario.h"
-#include "scenarios/simulator.h"
+#include "simulation/simulator.h"
 #include "tests/common/shipped_scenarios.h"
 
 namespace merge {

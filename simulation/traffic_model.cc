@@ -1,4 +1,4 @@
-#include "scenarios/traffic_model.h"
+#include "simulation/traffic_model.h"
 
 #include <algorithm>
 #include <array>

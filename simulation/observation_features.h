@@ -15,7 +15,7 @@
 #include <array>
 #include <vector>
 
-#include "scenarios/observation.h"
+#include "simulation/observation.h"
 
 namespace merge {
 

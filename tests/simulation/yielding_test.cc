@@ -1,8 +1,8 @@
-// Followers yielding to a merger (scenarios/yielding.h): the rule on its own, and in the reactive
+// Followers yielding to a merger (models/yielding.h): the rule on its own, and in the reactive
 // traffic model on the hand-made on-ramp of tests/common/on_ramp.h, where a slow follower in the
 // target lane lets an ego waiting at the acceleration lane's end in, and drives past it with
 // yielding off.
-#include "scenarios/yielding.h"
+#include "models/yielding.h"
 
 #include <gtest/gtest.h>
 
@@ -10,7 +10,7 @@
 #include <unordered_map>
 #include <vector>
 
-#include "scenarios/traffic_model.h"
+#include "simulation/traffic_model.h"
 #include "tests/common/on_ramp.h"
 
 namespace merge {

@@ -1,4 +1,4 @@
-#include "scenarios/yielding.h"
+#include "models/yielding.h"
 
 #include <algorithm>
 #include <limits>

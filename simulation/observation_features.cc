@@ -1,4 +1,4 @@
-#include "scenarios/observation_features.h"
+#include "simulation/observation_features.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,6 +1,6 @@
 #pragma once
 // Followers that yield to a merger (issue 22), in the reactive and hybrid traffic modes
-// (scenarios/traffic_model.h): zipper merging as drivers do it on German Autobahn entries. A
+// (simulation/traffic_model.h): zipper merging as drivers do it on German Autobahn entries. A
 // model-driven driver in a lane next to an acceleration lane (a lane that ends) lets the nearest
 // merger on it ahead of it in:
 //   - the merger signals: it noses in (its centre at least nose_in_offset_m from its lane's

@@ -14,7 +14,7 @@
 
 #include "models/road.h"
 #include "models/vehicle_models.h"
-#include "scenarios/observation.h"
+#include "simulation/observation.h"
 
 namespace merge {
 

@@ -6,7 +6,7 @@
 // traffic has no collisions between two non-ego vehicles on any shipped scenario, with the recorded
 // human, with an ego that never merges, and without an ego (where the human's track merges as
 // traffic).
-#include "scenarios/simulator.h"
+#include "simulation/simulator.h"
 
 #include <algorithm>
 #include <cmath>

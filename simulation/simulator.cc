@@ -1,4 +1,4 @@
-#include "scenarios/simulator.h"
+#include "simulation/simulator.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "scenarios/lane_end_guard.h"
+#include "simulation/lane_end_guard.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,6 +1,6 @@
-// The simulator's last-resort lane-end check (scenarios/lane_end_guard.h) on the hand-made
+// The simulator's last-resort lane-end check (simulation/lane_end_guard.h) on the hand-made
 // on-ramp of tests/common/on_ramp.h (merge lane 0 narrowing over its last 60 m, target lane 1).
-#include "scenarios/lane_end_guard.h"
+#include "simulation/lane_end_guard.h"
 
 #include <gtest/gtest.h>
 

@@ -2,7 +2,7 @@
 // The closed-loop simulator (issue 3): a scenario's recording with the human merging vehicle
 // replaced by the ego, the other vehicles replayed from their recorded tracks (linear
 // interpolation between frames) or driven by the reactive / hybrid traffic model (issue 9,
-// scenarios/traffic_model.h), stepped at the recording's frame period; every control period a
+// simulation/traffic_model.h), stepped at the recording's frame period; every control period a
 // controller (the planner, wrapped by the runner) is called with an Observation and its control is
 // held (zero-order hold). The ego is integrated with the paper's Frenet model (models/
 // vehicle_models.h). Collisions are checked at every step on the oriented rectangles.
@@ -18,11 +18,11 @@
 
 #include "models/road.h"
 #include "recordings/exid/exid_recording.h"
-#include "scenarios/lane_end_guard.h"
-#include "scenarios/observation.h"
+#include "simulation/lane_end_guard.h"
+#include "simulation/observation.h"
 #include "scenarios/scenario.h"
-#include "scenarios/trace.h"
-#include "scenarios/traffic_model.h"
+#include "simulation/trace.h"
+#include "simulation/traffic_model.h"
 
 namespace merge {
 
@@ -47,12 +47,12 @@ struct SimulationSettings {
   /// End the run at the first collision / when the ego leaves the road (issue 3: yes).
   bool stop_at_collision = true;
   bool stop_off_road = true;
-  /// The last-resort check of scenarios/lane_end_guard.h: a control that cannot stop before the
+  /// The last-resort check of simulation/lane_end_guard.h: a control that cannot stop before the
   /// end of a lane the ego is not leaving is replaced by the braking that can
   /// (PlanCall::safety_override). Off: the control is held as returned (and clamped).
   bool lane_end_guard = true;
   LaneEndGuardParams lane_end_guard_params;
-  /// The other vehicles: replay (default), reactive or hybrid (scenarios/traffic_model.h). A
+  /// The other vehicles: replay (default), reactive or hybrid (simulation/traffic_model.h). A
   /// scenario's `traffic` mapping (ScenarioSpec::traffic) is applied on top of this.
   TrafficSettings traffic;
   /// Seed of the traffic model's drivers: TrafficSeed(experiment seed, scenario, run)

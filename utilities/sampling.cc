@@ -1,9 +1,9 @@
-#include "scenarios/synthetic/sampling.h"
+#include "utilities/sampling.h"
 
 #include <algorithm>
 #include <cmath>
 
-namespace merge::synthetic {
+namespace merge::sampling {
 
 std::mt19937_64 AttemptGenerator(std::uint64_t seed, int recording_id, int attempt) {
   std::seed_seq seq{static_cast<std::uint32_t>(seed & 0xffffffffu),
@@ -41,4 +41,25 @@ double MinimumJerkBlendSlope(double u) {
   return 30.0 * u * u * (1.0 - u) * (1.0 - u);
 }
 
-}  // namespace merge::synthetic
+}  // namespace merge::sampling
+
+namespace merge {
+
+double ClampedNormalDistribution::Sample(std::mt19937_64& rng) const {
+  return sampling::ClampedNormal(rng, mean, sd, min, max);
+}
+
+bool ClampedNormalDistribution::IsValid(std::string* error) const {
+  auto fail = [error](const char* message) {
+    if (error != nullptr) *error = message;
+    return false;
+  };
+  if (!std::isfinite(mean) || !std::isfinite(sd) || !std::isfinite(min) || !std::isfinite(max)) {
+    return fail("mean, sd, min and max must be finite");
+  }
+  if (sd < 0.0) return fail("sd must be >= 0");
+  if (!(min <= mean && mean <= max)) return fail("min <= mean <= max must hold");
+  return true;
+}
+
+}  // namespace merge

@@ -1,9 +1,9 @@
-// The reactive traffic model (scenarios/traffic_model.h) on a straight two-lane road built in the
+// The reactive traffic model (simulation/traffic_model.h) on a straight two-lane road built in the
 // test: a follower brakes for an ego that cuts in (and not for one that keeps its lane), a fast
 // driver overtakes a slow one with a smooth minimum-jerk lane change, drivers are drawn
 // reproducibly from the configured distributions, overlapping vehicles are found, and the
 // settings read strictly from YAML, also as a scenario's `traffic` override.
-#include "scenarios/traffic_model.h"
+#include "simulation/traffic_model.h"
 
 #include <cmath>
 #include <filesystem>

@@ -1,0 +1,24 @@
+# The closed-loop simulation, in two targets:
+#   merge::observation  what a planner sees of a run and the limits the simulator holds it to: the
+#                       observation types (observation.h), their features for learned planners
+#                       (observation_features.*), the lane-end guard's stop limits
+#                       (lane_end_guard.*). Planners link this, never merge::simulation.
+#   merge::simulation   the simulator (simulator.*: a scenario's recording, the ego, the noise, the
+#                       guard, the trace), the reactive traffic model and its drivers
+#                       (traffic_model.*, traffic_drivers.cc) and the trace a run writes (trace.h).
+# The simulation must give the same numbers with every compiler and on every machine: no fused
+# multiply-adds (g++ contracts by default where the target has FMA).
+set(MERGE_NO_FP_CONTRACT $<$<COMPILE_LANG_AND_ID:CXX,GNU,Clang>:-ffp-contract=off>)
+
+add_library(merge_observation observation_features.cc lane_end_guard.cc)
+add_library(merge::observation ALIAS merge_observation)
+target_compile_options(merge_observation PRIVATE ${MERGE_NO_FP_CONTRACT})
+target_include_directories(merge_observation PUBLIC ${MERGE_SOURCE_ROOT})
+target_link_libraries(merge_observation PUBLIC merge::models)
+
+add_library(merge_simulation simulator.cc traffic_model.cc traffic_drivers.cc)
+add_library(merge::simulation ALIAS merge_simulation)
+target_compile_options(merge_simulation PRIVATE ${MERGE_NO_FP_CONTRACT})
+target_include_directories(merge_simulation PUBLIC ${MERGE_SOURCE_ROOT})
+target_link_libraries(merge_simulation PUBLIC merge::observation merge::scenarios merge::recordings
+                      merge::utilities PRIVATE fmt::fmt)

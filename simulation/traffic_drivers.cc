@@ -1,0 +1,59 @@
+// The drivers of the reactive traffic drawn from its settings, and the overlap check of the
+// traffic it drives (simulation/traffic_model.h).
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <optional>
+#include <random>
+#include <utility>
+#include <vector>
+
+#include "models/collision.h"
+#include "simulation/traffic_model.h"
+
+namespace merge {
+
+TrafficDriver DrawTrafficDriver(const TrafficSettings& settings, double recorded_mean_speed,
+                                std::uint64_t traffic_seed, int track_id) {
+  std::seed_seq sequence{static_cast<std::uint32_t>(traffic_seed & 0xffffffffu),
+                         static_cast<std::uint32_t>(traffic_seed >> 32),
+                         static_cast<std::uint32_t>(track_id)};
+  std::mt19937_64 rng(sequence);
+  TrafficDriver driver;
+  driver.desired_speed_factor = settings.desired_speed_factor.Sample(rng);
+  const double tau = settings.time_headway.Sample(rng);
+  const double politeness = settings.politeness.Sample(rng);
+  driver.lane_change_duration = settings.lane_change_duration.Sample(rng);
+  driver.yield_decel = settings.yield_decel.Sample(rng);
+  driver.idm =
+      settings.Idm(std::max(recorded_mean_speed, 1.0) * driver.desired_speed_factor, tau);
+  driver.mobil.politeness = politeness;
+  driver.mobil.b_safe = settings.b_safe;
+  driver.mobil.threshold = settings.threshold;
+  driver.mobil.bias = settings.keep_right_bias;
+  driver.mobil.preferred_side =
+      settings.keep_right_bias > 0.0 ? std::optional<Side>(Side::kRight) : std::nullopt;
+  return driver;
+}
+
+std::vector<std::pair<int, int>> OverlappingTrafficPairs(const std::vector<AgentSample>& agents) {
+  std::vector<std::pair<int, int>> pairs;
+  for (std::size_t i = 0; i < agents.size(); ++i) {
+    const AgentSample& a = agents[i];
+    const double ra = 0.5 * std::hypot(a.length, a.width);
+    for (std::size_t j = i + 1; j < agents.size(); ++j) {
+      const AgentSample& b = agents[j];
+      if (!a.reactive && !b.reactive) continue;
+      const double reach = ra + 0.5 * std::hypot(b.length, b.width);
+      const double dx = a.x - b.x, dy = a.y - b.y;
+      if (dx * dx + dy * dy > reach * reach) continue;
+      if (BoxesOverlap(OrientedBox{Vec2(a.x, a.y), a.heading, a.length, a.width},
+                       OrientedBox{Vec2(b.x, b.y), b.heading, b.length, b.width})) {
+        pairs.emplace_back(std::min(a.track_id, b.track_id), std::max(a.track_id, b.track_id));
+      }
+    }
+  }
+  return pairs;
+}
+
+}  // namespace merge
