@@ -1,13 +1,13 @@
 // merge_results OUT_DIR SHARD_DIR... [--require-complete]
 // Merges the results folders of the shards of one experiment (run_experiment --shard K/N) into
-// OUT_DIR and re-makes its tables; refuses shards of different config hashes (experiments/merge.h).
+// OUT_DIR and re-makes its tables; refuses shards of different config hashes (experiments/shard_results.h).
 #include <iostream>
 #include <string>
 #include <vector>
 
 #include <CLI/CLI.hpp>
 
-#include "experiments/merge.h"
+#include "experiments/shard_results.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"merge-bench: merge the shards of an experiment and re-make its tables"};

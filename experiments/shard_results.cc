@@ -1,4 +1,4 @@
-#include "experiments/merge.h"
+#include "experiments/shard_results.h"
 
 #include <map>
 #include <set>

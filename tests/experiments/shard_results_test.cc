@@ -8,7 +8,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "experiments/experiment_config.h"
-#include "experiments/merge.h"
+#include "experiments/shard_results.h"
 #include "experiments/runner.h"
 #include "experiments/runs_table.h"
 #include "tests/experiments/experiments_test_util.h"
