@@ -3,6 +3,7 @@
 // provides one factory function; planners/registry.cc lists them, one line each. The runner builds
 // a fresh planner for every run (OMPL's allocator idea), so no state leaks between runs.
 
+#include <concepts>
 #include <functional>
 #include <memory>
 #include <string>
@@ -39,11 +40,24 @@ std::unique_ptr<Planner> CreatePlanner(const std::string& type, const yaml::RawN
 /// experiment starts. Throws std::invalid_argument if the type is already registered.
 void RegisterPlannerForTesting(PlannerRegistration registration);
 
-/// Helper for factories: reads `params` strictly into a default-constructed Params.
+/// Helper for factories: reads `params` strictly into a default-constructed Params, then, when
+/// Params has `bool IsValid(std::string* error) const`, runs that check too, so that a value the
+/// field reader accepts but the planner does not (a cross-field constraint, a list entry) is a
+/// yaml::YamlError at the params' file and line like any other bad value, never an exception from
+/// the planner's constructor that the config validation does not catch.
 template <typename Params>
 Params ReadPlannerParams(const yaml::RawNode& params) {
   Params value;
   if (params.present()) yaml::LoadRawNode(params, &value);
+  if constexpr (requires(const Params& p, std::string* error) {
+                  { p.IsValid(error) } -> std::convertible_to<bool>;
+                }) {
+    std::string error;
+    if (!value.IsValid(&error)) {
+      throw yaml::YamlError(params.file, params.line, params.path.empty() ? "params" : params.path,
+                            "parameters the planner accepts", error);
+    }
+  }
   return value;
 }
 

@@ -143,6 +143,11 @@ experiments:
     - {file: experiments/unknown_planner_type.yaml, type: YamlError, error: ["unknown_planner_type.yaml:9:", "key 'planners[1].type': expected a planner type (", "idm_mobil", "got 'idm_mobli'"]}
     - {file: experiments/duplicate_planner_name.yaml, type: YamlError, error: ["duplicate_planner_name.yaml:9:", "key 'planners[1].name': expected a unique planner name, got 'human' again"]}
     - {file: experiments/bad_planner_param.yaml, type: YamlError, error: ["bad_planner_param.yaml:9:", "key 'planners[1].params.no_such_param'", "got an unknown key"]}
+    - {file: experiments/invalid_params_idm_mobil.yaml, type: YamlError, error: ["invalid_params_idm_mobil.yaml:10:", "key 'planners[1].params': expected parameters the planner accepts, got ", "v_des must be > 0"]}
+    - {file: experiments/invalid_params_pdm_rules.yaml, type: YamlError, error: ["invalid_params_pdm_rules.yaml:10:", "key 'planners[1].params': expected parameters the planner accepts, got ", "step_s must be > 0 and < horizon_s"]}
+    - {file: experiments/invalid_params_mpc.yaml, type: YamlError, error: ["invalid_params_mpc.yaml:10:", "key 'planners[1].params': expected parameters the planner accepts, got ", "knot_s must not exceed horizon_s"]}
+    - {file: experiments/invalid_params_ompl_sst.yaml, type: YamlError, error: ["invalid_params_ompl_sst.yaml:10:", "key 'planners[1].params': expected parameters the planner accepts, got ", "min_plan_duration_s must be > 0 and < horizon_s"]}
+    - {file: experiments/invalid_params_pomdp_abt.yaml, type: YamlError, error: ["invalid_params_pomdp_abt.yaml:10:", "key 'planners[1].params': expected parameters the planner accepts, got ", "observation.update_threshold_m must be finite and >= 0"]}
     - {file: experiments/duplicate_key.yaml, type: YamlError, error: ["duplicate_key.yaml:10:", "key 'runs': expected each key once, got a duplicate (first on line 4)"]}
     - {file: experiments/truncated.yaml, type: YamlError, error: ["truncated.yaml:", "invalid YAML"]}
     - {file: experiments/empty.yaml, type: YamlError, error: ["empty.yaml:1:", "key '<document>': expected a mapping, got null"]}
