@@ -13,6 +13,7 @@ PACKAGES=(
   python3-dev pybind11-dev python3-pytest   # python/: the merge_bench module and its pytest tests
   slurm-wlm munge   # experiments/slurm/ and its single-node cluster test
   clang-14 libclang-rt-14-dev ninja-build   # scripts/run_hardening.sh: ASan+UBSan and libFuzzer
+  clang-format-14   # scripts/check_format.sh: the formatting of changed lines
   # examples/latex/paper.tex (IEEEtran) and its test: pdflatex, booktabs, Times; pdffonts, pdfinfo
   texlive-latex-base texlive-latex-recommended texlive-publishers texlive-fonts-recommended
   poppler-utils

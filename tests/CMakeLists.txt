@@ -41,3 +41,15 @@ if(MERGE_BUILD_PYTHON)
       ENVIRONMENT "PYTHONPATH=${MERGE_PYTHON_PACKAGE_DIR};MERGE_BUILD_DIR=${CMAKE_BINARY_DIR}")
   endforeach()
 endif()
+
+# The house's include rules (ARCHITECTURE.md): no room includes from a room above it, planners
+# see the simulation through merge::observation only; and the checker's own self-test.
+if(NOT TARGET Python3::Interpreter)
+  find_package(Python3 3.9 REQUIRED COMPONENTS Interpreter)
+endif()
+add_test(NAME layout.include_rules
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/layout/check_include_rules.py
+                 ${MERGE_SOURCE_ROOT})
+add_test(NAME layout.include_rules_self_test
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/layout/check_include_rules.py
+                 --self-test)
