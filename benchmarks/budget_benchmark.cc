@@ -76,8 +76,8 @@ void BM_PlanAtBudget(benchmark::State& state, const PlannerUnderTest& under_test
       planner->Reset(1 + static_cast<std::uint64_t>(call / kCallsPerRun), context);
       state.ResumeTiming();
     }
-    const PlanResult result =
-        planner->Plan(run[static_cast<std::size_t>(call % kCallsPerRun)], PlanningBudget{budget_ms});
+    const PlanResult result = planner->Plan(run[static_cast<std::size_t>(call % kCallsPerRun)],
+                                            PlanningBudget{budget_ms});
     ++call;
     if (result.status == PlanStatus::kError) {
       state.SkipWithError(result.message.c_str());

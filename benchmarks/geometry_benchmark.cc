@@ -22,8 +22,8 @@ std::vector<Vec2> Arc(double r, double a0, double a1, double spacing) {
 }
 
 const Lane& CurvedLane() {
-  static const Lane lane =
-      Lane::FromBoundaries(0, Arc(1000.0 - 1.875, -0.5, 0.5, 15.0), Arc(1000.0 + 1.875, -0.5, 0.5, 15.0));
+  static const Lane lane = Lane::FromBoundaries(0, Arc(1000.0 - 1.875, -0.5, 0.5, 15.0),
+                                                Arc(1000.0 + 1.875, -0.5, 0.5, 15.0));
   return lane;
 }
 

@@ -147,7 +147,7 @@ struct ConfigFields {
   }
 };
 
-// ---- Sweepable settings --------------------------------------------------------------------------
+// ---- Sweepable settings -------------------------------------------------------------------------
 
 struct SettingSpec {
   const char* name;
@@ -180,7 +180,8 @@ const SettingSpec* FindSetting(const std::string& name) {
 
 std::string SettingNames() {
   std::string names;
-  for (const SettingSpec& spec : Settings()) names += (names.empty() ? "" : ", ") + std::string(spec.name);
+  for (const SettingSpec& spec : Settings())
+    names += (names.empty() ? "" : ", ") + std::string(spec.name);
   return names;
 }
 
@@ -263,7 +264,8 @@ bool SetPath(YAML::Node root, const std::string& path, const YAML::Node& value, 
 double SettingValue(const SettingSpec& spec, const YAML::Node& node, const std::string& file,
                     int line, const std::string& key) {
   std::optional<double> value;
-  if (node.IsScalar() && !yaml::internal::IsQuoted(node)) value = yaml::internal::ParseDouble(node.Scalar());
+  if (node.IsScalar() && !yaml::internal::IsQuoted(node))
+    value = yaml::internal::ParseDouble(node.Scalar());
   const bool ok = value && std::isfinite(*value) && *value >= spec.lo && *value <= spec.hi &&
                   !(spec.exclusive_lo && *value <= spec.lo);
   if (!ok) throw yaml::YamlError(file, line, key, spec.expected, yaml::internal::Describe(node));
@@ -353,11 +355,11 @@ void ValidateVariant(const ExperimentConfig& config, const PlannerVariant& varia
     if (assignments.empty()) throw;
     const Assignment& a = assignments.front();
     const SweepParameter& p = config.sweep.parameters[a.parameter];
-    throw yaml::YamlError(
-        config.file.string(), p.value_lines[a.value],
-        fmt::format("sweep.parameters[{}].values[{}]", a.parameter, a.value),
-        fmt::format("values the planner '{}' accepts (variant {})", variant.entry.name, variant.name),
-        error.what());
+    throw yaml::YamlError(config.file.string(), p.value_lines[a.value],
+                          fmt::format("sweep.parameters[{}].values[{}]", a.parameter, a.value),
+                          fmt::format("values the planner '{}' accepts (variant {})",
+                                      variant.entry.name, variant.name),
+                          error.what());
   }
 }
 
@@ -375,9 +377,10 @@ std::vector<PlannerVariant> ExpandVariants(const ExperimentConfig& config) {
     ValidateVariant(config, variant, assignments);
     if (!names.insert(variant.name).second) {
       const Assignment a = assignments.empty() ? Assignment{0, 0} : assignments.back();
-      throw yaml::YamlError(config.file.string(),
-                            config.sweep.present() ? config.sweep.parameters[a.parameter].value_lines[a.value] : 0,
-                            "sweep", "distinct variant names", "'" + variant.name + "' twice");
+      throw yaml::YamlError(
+          config.file.string(),
+          config.sweep.present() ? config.sweep.parameters[a.parameter].value_lines[a.value] : 0,
+          "sweep", "distinct variant names", "'" + variant.name + "' twice");
     }
     variants.push_back(std::move(variant));
   };
@@ -404,7 +407,8 @@ std::vector<PlannerVariant> ExpandVariants(const ExperimentConfig& config) {
       }
     }
     if (config.sweep.mode == SweepMode::kOneAtATime) {
-      for (std::size_t k = 0; k < singles.size(); ++k) add(std::move(singles[k]), single_assignments[k]);
+      for (std::size_t k = 0; k < singles.size(); ++k)
+        add(std::move(singles[k]), single_assignments[k]);
       continue;
     }
     // Grid: the cartesian product, the first parameter varying slowest. One too large to run is
@@ -427,7 +431,8 @@ std::vector<PlannerVariant> ExpandVariants(const ExperimentConfig& config) {
     bool done = false;
     while (!done) {
       std::vector<Assignment> assignments;
-      for (std::size_t k = 0; k < relevant.size(); ++k) assignments.push_back({relevant[k], odometer[k]});
+      for (std::size_t k = 0; k < relevant.size(); ++k)
+        assignments.push_back({relevant[k], odometer[k]});
       add(MakeVariant(config, index, assignments), assignments);
       std::size_t k = relevant.size();
       while (true) {
@@ -446,7 +451,7 @@ std::vector<PlannerVariant> ExpandVariants(const ExperimentConfig& config) {
 
 namespace {
 
-// ---- Scenario selection --------------------------------------------------------------------------
+// ---- Scenario selection -------------------------------------------------------------------------
 
 bool IsGlob(const std::string& text) { return text.find_first_of("*?[") != std::string::npos; }
 
@@ -740,9 +745,11 @@ ExperimentConfig LoadExperimentDocument(const YAML::Node& document,
       }
     }
     if (!p.param.empty()) {
-      if (!p.planner) locations.Fail(key + ".param", "a 'planner' naming whose param this is", "none");
+      if (!p.planner)
+        locations.Fail(key + ".param", "a 'planner' naming whose param this is", "none");
       for (const std::string& part : SplitPath(p.param)) {
-        if (part.empty()) locations.Fail(key + ".param", "a dotted params path", "'" + p.param + "'");
+        if (part.empty())
+          locations.Fail(key + ".param", "a dotted params path", "'" + p.param + "'");
       }
     } else if (FindSetting(p.setting) == nullptr) {
       locations.Fail(key + ".setting", "a sweepable setting (" + SettingNames() + ")",
@@ -797,11 +804,11 @@ namespace {
 void EmitSettings(YAML::Emitter& out, const SimulationSettings& s) {
   out << YAML::Key << "sensing_range_m" << YAML::Value << yaml::FormatDouble(s.sensing_range);
   out << YAML::Key << "v_des_mps" << YAML::Value << yaml::FormatDouble(s.v_des);
-  out << YAML::Key << "observation_noise" << YAML::Value << YAML::BeginMap
-      << YAML::Key << "position_variance" << YAML::Value << yaml::FormatDouble(s.noise.position_variance)
-      << YAML::Key << "velocity_variance" << YAML::Value << yaml::FormatDouble(s.noise.velocity_variance)
-      << YAML::Key << "heading_variance" << YAML::Value << yaml::FormatDouble(s.noise.heading_variance)
-      << YAML::EndMap;
+  out << YAML::Key << "observation_noise" << YAML::Value << YAML::BeginMap << YAML::Key
+      << "position_variance" << YAML::Value << yaml::FormatDouble(s.noise.position_variance)
+      << YAML::Key << "velocity_variance" << YAML::Value
+      << yaml::FormatDouble(s.noise.velocity_variance) << YAML::Key << "heading_variance"
+      << YAML::Value << yaml::FormatDouble(s.noise.heading_variance) << YAML::EndMap;
   out << YAML::Key << "vehicle_limits" << YAML::Value << YAML::BeginMap
       << YAML::Key << "a_min_mps2" << YAML::Value << yaml::FormatDouble(s.limits.a_min)
       << YAML::Key << "a_max_mps2" << YAML::Value << yaml::FormatDouble(s.limits.a_max)
@@ -858,7 +865,8 @@ std::string ExperimentConfigToYaml(const ExperimentConfig& config) {
   out << YAML::Key << "name" << YAML::Value << config.name;
   out << YAML::Key << "seed" << YAML::Value << config.seed;
   out << YAML::Key << "runs" << YAML::Value << config.runs;
-  out << YAML::Key << "control_period_s" << YAML::Value << yaml::FormatDouble(config.control_period);
+  out << YAML::Key << "control_period_s" << YAML::Value
+      << yaml::FormatDouble(config.control_period);
   EmitSettings(out, config.simulation);
   out << YAML::Key << "write_traces" << YAML::Value << config.write_traces;
   out << YAML::Key << "reference" << YAML::Value << config.ReferenceVariant();
@@ -896,8 +904,10 @@ std::string ExperimentConfigToYaml(const ExperimentConfig& config) {
     out << YAML::BeginMap << YAML::Key << "name" << YAML::Value << entry.name;
     if (!entry.label.empty()) out << YAML::Key << "label" << YAML::Value << entry.label;
     out << YAML::Key << "type" << YAML::Value << entry.type;
-    out << YAML::Key << "control_period_s" << YAML::Value << yaml::FormatDouble(config.ControlPeriodOf(entry));
-    if (entry.budget_ms) out << YAML::Key << "budget_ms" << YAML::Value << yaml::FormatDouble(*entry.budget_ms);
+    out << YAML::Key << "control_period_s" << YAML::Value
+        << yaml::FormatDouble(config.ControlPeriodOf(entry));
+    if (entry.budget_ms)
+      out << YAML::Key << "budget_ms" << YAML::Value << yaml::FormatDouble(*entry.budget_ms);
     if (entry.params.present()) out << YAML::Key << "params" << YAML::Value << entry.params.node;
     out << YAML::EndMap;
   }

@@ -15,7 +15,7 @@
 //   write_traces: true
 //   lane_end_guard: true        # the simulator's last-resort lane-end check (default true;
 //                               # simulation/lane_end_guard.h), counted in safety_overrides
-//   traffic: {mode: replay}     # or reactive / hybrid: TrafficSettings (simulation/traffic_model.h)
+//   traffic: {mode: replay}     # or reactive / hybrid (scenarios/traffic_settings.h)
 //   reference: human            # compare.md's reference (default: the first planner)
 //   tables:                     # optional: the paper tables (experiments/paper_tables.h)
 //     columns: [success, at_fault, merge_time, min_ttc, plan_p95]

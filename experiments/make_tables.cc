@@ -30,7 +30,8 @@ int main(int argc, char** argv) {
                  "paper table columns, comma-separated (default: the config's tables.columns, "
                  "else success,at_fault,merge_time,min_ttc,plan_p95)")
       ->delimiter(',');
-  auto* ci_flag = app.add_flag("--ci", ci, "95 % intervals in the paper tables (default: the config's)");
+  auto* ci_flag =
+      app.add_flag("--ci", ci, "95 % intervals in the paper tables (default: the config's)");
   app.add_flag("--no-ci", no_ci, "means only in the paper tables")->excludes(ci_flag);
   CLI11_PARSE(app, argc, argv);
   std::optional<bool> paper_ci;

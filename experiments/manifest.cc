@@ -134,7 +134,8 @@ void ManifestWriter::Write(const RunsTable* final_runs) {
   }
   out << YAML::BeginMap;
   out << YAML::Key << "start_time" << YAML::Value << start_time_;
-  out << YAML::Key << "end_time" << YAML::Value << (final_runs ? NowIso8601() : std::string("running"));
+  out << YAML::Key << "end_time" << YAML::Value
+      << (final_runs ? NowIso8601() : std::string("running"));
   out << YAML::Key << "git_commit" << YAML::Value << git_commit_;
   out << YAML::Key << "compiler" << YAML::Value << fmt::format("g++ {}", __VERSION__);
   out << YAML::Key << "build_type" << YAML::Value << BuildType();
@@ -143,7 +144,8 @@ void ManifestWriter::Write(const RunsTable* final_runs) {
   out << YAML::Key << "jobs" << YAML::Value << session_.jobs;
   out << YAML::Key << "isolate" << YAML::Value << session_.isolate;
   if (session_.isolate) {
-    out << YAML::Key << "run_timeout_s" << YAML::Value << yaml::FormatDouble(session_.run_timeout_s);
+    out << YAML::Key << "run_timeout_s" << YAML::Value
+        << yaml::FormatDouble(session_.run_timeout_s);
   }
   out << YAML::Key << "planners" << YAML::Value << YAML::Flow << session_.planners;
   out << YAML::Key << "scenarios" << YAML::Value << YAML::Flow << session_.scenarios;

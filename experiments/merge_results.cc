@@ -1,6 +1,7 @@
 // merge_results OUT_DIR SHARD_DIR... [--require-complete]
 // Merges the results folders of the shards of one experiment (run_experiment --shard K/N) into
-// OUT_DIR and re-makes its tables; refuses shards of different config hashes (experiments/shard_results.h).
+// OUT_DIR and re-makes its tables; refuses shards of different config hashes
+// (experiments/shard_results.h).
 #include <iostream>
 #include <string>
 #include <vector>
@@ -15,7 +16,9 @@ int main(int argc, char** argv) {
   std::vector<std::string> shards;
   bool require_complete = false;
   app.add_option("out", out, "merged results folder")->required();
-  app.add_option("shards", shards, "shard results folders")->required()->check(CLI::ExistingDirectory);
+  app.add_option("shards", shards, "shard results folders")
+      ->required()
+      ->check(CLI::ExistingDirectory);
   app.add_flag("--require-complete", require_complete,
                "fail (exit 1) unless every shard 1..N is given and every run present");
   CLI11_PARSE(app, argc, argv);

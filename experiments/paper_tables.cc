@@ -34,11 +34,13 @@ const std::vector<PaperColumn>& Columns() {
       {"off_road", "off_road", "Off road\\\\{}[\\%]", "Off\\,[\\%]", Better::kLower, 0},
       {"not_merged", "not_merged", "Not merged\\\\{}[\\%]", "No\\,m.\\,[\\%]", Better::kLower, 0},
       {"comfort", "comfortable", "Comfortable\\\\{}[\\%]", "Comf.\\,[\\%]", Better::kHigher, 0},
-      {"merge_time", "merge_time_s", "Merge time\\\\{}[s]", "$t_\\mathrm{m}$\\,[s]", Better::kLower, 2},
+      {"merge_time", "merge_time_s", "Merge time\\\\{}[s]", "$t_\\mathrm{m}$\\,[s]", Better::kLower,
+       2},
       {"min_ttc", "min_ttc_s", "Min TTC\\\\{}[s]", "TTC\\,[s]", Better::kHigher, 2},
       {"min_gap", "min_gap_m", "Min gap\\\\{}[m]", "Gap\\,[m]", Better::kHigher, 1},
       {"jerk", "max_abs_jerk_mps3", "Max jerk\\\\{}[m/s$^3$]", "Jerk", Better::kLower, 1},
-      {"speed_error", "speed_rms_error_mps", "Speed error\\\\{}[m/s]", "$v$ err.", Better::kLower, 2},
+      {"speed_error", "speed_rms_error_mps", "Speed error\\\\{}[m/s]", "$v$ err.", Better::kLower,
+       2},
       {"plan_mean", "plan_ms_mean", "Plan mean\\\\{}[ms]", "Plan\\,[ms]", Better::kLower, 1},
       {"plan_p95", "plan_ms_p95", "Plan p95\\\\{}[ms]", "p95\\,[ms]", Better::kLower, 1},
       {"plan_max", "plan_ms_max", "Plan max\\\\{}[ms]", "Max\\,[ms]", Better::kLower, 1},
@@ -102,7 +104,8 @@ std::string IntervalText(const Cell& m, const PaperColumn& column) {
 }
 
 // Rows of each scenario, in order: [begin, end) into `rows`.
-std::vector<std::pair<std::size_t, std::size_t>> ScenarioBlocks(const std::vector<SummaryRow>& rows) {
+std::vector<std::pair<std::size_t, std::size_t>> ScenarioBlocks(
+    const std::vector<SummaryRow>& rows) {
   std::vector<std::pair<std::size_t, std::size_t>> blocks;
   for (std::size_t i = 0; i < rows.size(); ++i) {
     if (i == 0 || rows[i].group != rows[i - 1].group) blocks.emplace_back(i, i);

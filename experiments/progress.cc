@@ -47,7 +47,8 @@ void ProgressReporter::Print(bool final_line) {
   const auto now = std::chrono::steady_clock::now();
   const int percent = 100 * done_ / total_;
   if (terminal_) {
-    if (!final_line && done_ != total_ && now - last_print_ < std::chrono::milliseconds(200)) return;
+    if (!final_line && done_ != total_ && now - last_print_ < std::chrono::milliseconds(200))
+      return;
   } else if (!final_line && percent < last_printed_percent_ + 5 && done_ != total_) {
     return;
   }

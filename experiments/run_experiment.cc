@@ -1,5 +1,6 @@
-// run_experiment CONFIG.yaml... [--out DIR] [--runs N] [--seed S] [--planners a,b] [--scenarios x,y]
-//                [--jobs N] [--resume] [--isolate [--run-timeout S]] [--shard K/N] [--reference NAME]
+// run_experiment CONFIG.yaml... [--out DIR] [--runs N] [--seed S] [--planners a,b]
+//                [--scenarios x,y] [--jobs N] [--resume] [--isolate [--run-timeout S]]
+//                [--shard K/N] [--reference NAME]
 // Runs every planner variant of each config on every scenario for N seeded runs; each config into
 // its own results folder (results/<config name>/ unless --out, which then gets one subfolder per
 // config when several are given). See experiments/runner.h.
@@ -36,30 +37,37 @@ int main(int argc, char** argv) {
   app.add_option("--out", out, "results folder (default results/<config name>)");
   app.add_option("--runs", runs, "runs per planner variant and scenario (overrides the config)");
   app.add_option("--seed", seed, "experiment seed (overrides the config)");
-  app.add_option("--planners", planners, "only these planner entries or variant names")->delimiter(',');
+  app.add_option("--planners", planners, "only these planner entries or variant names")
+      ->delimiter(',');
   app.add_option("--scenarios", scenarios, "only these scenario names")->delimiter(',');
   app.add_option("--jobs,-j", jobs, "parallel runs (default: every core, " +
                                         std::to_string(std::thread::hardware_concurrency()) + ")")
       ->check(CLI::NonNegativeNumber);
-  app.add_flag("--resume", resume, "keep the runs already in runs.csv (same config hash) and do the rest");
-  app.add_flag("--isolate", isolate,
-               "run each run in a child process: a crash or hang becomes planner_crash / planner_hang");
+  app.add_flag("--resume", resume,
+               "keep the runs already in runs.csv (same config hash) and do the rest");
+  app.add_flag(
+      "--isolate", isolate,
+      "run each run in a child process: a crash or hang becomes planner_crash / planner_hang");
   app.add_option("--run-timeout", run_timeout,
                  "with --isolate: hard wall-clock limit per run in seconds (default max(60, 10 x "
                  "scenario duration x max(1, budget / period)))")
       ->check(CLI::PositiveNumber);
-  app.add_option("--shard", shard, "only the runs of shard K of N (K/N, 1-based): run_index % N == K-1");
+  app.add_option("--shard", shard,
+                 "only the runs of shard K of N (K/N, 1-based): run_index % N == K-1");
   app.add_option("--reference", reference, "compare.md reference variant (default: the config's)");
-  app.add_flag("--dry-run", dry_run, "load and check the configs, list the variants and runs, run nothing");
+  app.add_flag("--dry-run", dry_run,
+               "load and check the configs, list the variants and runs, run nothing");
   app.add_flag("--progress", progress, "progress on stderr even when it is not a terminal");
   app.add_flag("--quiet", quiet, "no progress output");
-  app.add_flag("--report", report,
-               "also write <results>/report.html (make_report: tables, figures, replay of any run)");
+  app.add_flag(
+      "--report", report,
+      "also write <results>/report.html (make_report: tables, figures, replay of any run)");
   CLI11_PARSE(app, argc, argv);
 
   merge::RunnerOptions options;
   try {
-    if (!shard.empty()) std::tie(options.shard_index, options.shard_count) = merge::ParseShard(shard);
+    if (!shard.empty())
+      std::tie(options.shard_index, options.shard_count) = merge::ParseShard(shard);
   } catch (const std::exception& error) {
     std::cerr << "run_experiment: " << error.what() << '\n';
     return 2;
@@ -83,7 +91,8 @@ int main(int argc, char** argv) {
                 << config.scenarios.size() << " scenarios x " << config.variants.size()
                 << " variants x " << n << " runs = "
                 << config.scenarios.size() * config.variants.size() * n << " runs\n";
-      for (const merge::PlannerVariant& variant : config.variants) std::cout << "  " << variant.name << '\n';
+      for (const merge::PlannerVariant& variant : config.variants)
+        std::cout << "  " << variant.name << '\n';
     }
     return 0;
   }

@@ -36,15 +36,15 @@ namespace {
 
 std::string Num(double value) { return yaml::FormatDouble(value); }
 
-// ---- Traces ----------------------------------------------------------------------------------------
+// ---- Traces -------------------------------------------------------------------------------------
 
 void WriteEgoTrace(const SimulationTrace& trace, const std::filesystem::path& file) {
   std::ofstream out(file);
   out << "t,x,y,heading,v,a,dtheta,lane,p,d,length,width\n";
   for (const EgoSample& s : trace.ego) {
-    out << fmt::format("{:.3f},{:.4f},{:.4f},{:.6f},{:.4f},{:.4f},{:.6f},{},{:.4f},{:.4f},{:.3f},{:.3f}\n",
-                       s.t, s.x, s.y, s.heading, s.v, s.a, s.dtheta, s.lane, s.p, s.d, s.length,
-                       s.width);
+    out << fmt::format(
+        "{:.3f},{:.4f},{:.4f},{:.6f},{:.4f},{:.4f},{:.6f},{},{:.4f},{:.4f},{:.3f},{:.3f}\n", s.t,
+        s.x, s.y, s.heading, s.v, s.a, s.dtheta, s.lane, s.p, s.d, s.length, s.width);
   }
 }
 
@@ -92,11 +92,13 @@ void WritePredictedTrace(const SimulationTrace& trace, const std::filesystem::pa
   }
 }
 
-void WriteOthersHeader(std::ofstream& out) { out << "t,track_id,x,y,heading,length,width,lane,p,reactive\n"; }
+void WriteOthersHeader(std::ofstream& out) {
+  out << "t,track_id,x,y,heading,length,width,lane,p,reactive\n";
+}
 
 void WriteOtherSample(std::ofstream& out, double t, const AgentSample& a) {
-  out << fmt::format("{:.3f},{},{:.4f},{:.4f},{:.6f},{:.3f},{:.3f},{},{:.4f},{}\n", t, a.track_id, a.x,
-                     a.y, a.heading, a.length, a.width, a.lane, a.p, a.reactive ? 1 : 0);
+  out << fmt::format("{:.3f},{},{:.4f},{:.4f},{:.6f},{:.3f},{:.3f},{},{:.4f},{}\n", t, a.track_id,
+                     a.x, a.y, a.heading, a.length, a.width, a.lane, a.p, a.reactive ? 1 : 0);
 }
 
 // The other vehicles of one run (reactive / hybrid traffic differs from run to run).
@@ -150,7 +152,7 @@ void WriteScenarioTraces(const LoadedScenario& scenario, const std::filesystem::
   }
 }
 
-// ---- One run ---------------------------------------------------------------------------------------
+// ---- One run ------------------------------------------------------------------------------------
 
 // Wraps a planner as the simulator's controller: Plan() times and guards the call, the result
 // becomes the call's record.
@@ -267,7 +269,7 @@ std::string ExecuteRun(const PlannedRun& planned, const LoadedScenario& scenario
   return RowText(key, config_hash, metrics);
 }
 
-// ---- runs.csv appends --------------------------------------------------------------------------------
+// ---- runs.csv appends ---------------------------------------------------------------------------
 
 // Appends whole records to runs.csv with one write() each (O_APPEND), so a record is either in the
 // file or not, whatever kills the process.
@@ -276,7 +278,8 @@ class RowAppender {
   explicit RowAppender(const std::filesystem::path& file) : file_(file) {
     fd_ = ::open(file.c_str(), O_WRONLY | O_APPEND | O_CLOEXEC);
     if (fd_ < 0) {
-      throw std::runtime_error(fmt::format("cannot append to {}: {}", file.string(), std::strerror(errno)));
+      throw std::runtime_error(
+          fmt::format("cannot append to {}: {}", file.string(), std::strerror(errno)));
     }
   }
   ~RowAppender() {
@@ -292,7 +295,8 @@ class RowAppender {
       const ssize_t n = ::write(fd_, record.data() + written, record.size() - written);
       if (n < 0 && errno == EINTR) continue;
       if (n < 0) {
-        throw std::runtime_error(fmt::format("cannot write {}: {}", file_.string(), std::strerror(errno)));
+        throw std::runtime_error(
+            fmt::format("cannot write {}: {}", file_.string(), std::strerror(errno)));
       }
       written += static_cast<std::size_t>(n);
     }
@@ -305,8 +309,9 @@ class RowAppender {
 };
 
 double DefaultRunTimeout(const PlannerVariant& variant, const ScenarioSpec& scenario) {
-  const double ratio = variant.is_human() ? 1.0
-                                          : std::max(1.0, variant.budget_ms / (1000.0 * variant.control_period));
+  const double ratio = variant.is_human()
+                           ? 1.0
+                           : std::max(1.0, variant.budget_ms / (1000.0 * variant.control_period));
   return std::max(60.0, 10.0 * scenario.duration_s * ratio);
 }
 
@@ -324,7 +329,8 @@ std::pair<int, int> ParseShard(const std::string& text) {
     n = std::stoi(rest, &used);
     if (used != rest.size()) throw std::invalid_argument("N");
   } catch (const std::exception&) {
-    throw std::invalid_argument("--shard expects K/N with integers 1 <= K <= N, got '" + text + "'");
+    throw std::invalid_argument("--shard expects K/N with integers 1 <= K <= N, got '" + text +
+                                "'");
   }
   if (n < 1 || k < 1 || k > n) {
     throw std::invalid_argument("--shard expects K/N with 1 <= K <= N, got '" + text + "'");
@@ -374,7 +380,8 @@ std::filesystem::path RunExperiment(const ExperimentConfig& config, const Runner
   const int runs = options.runs.value_or(config.runs);
   const std::uint64_t seed = options.seed.value_or(config.seed);
   if (runs < 1) throw std::runtime_error("--runs must be at least 1");
-  if (options.shard_count < 1 || options.shard_index < 0 || options.shard_index >= options.shard_count) {
+  if (options.shard_count < 1 || options.shard_index < 0 ||
+      options.shard_index >= options.shard_count) {
     throw std::runtime_error("invalid shard");
   }
   if (options.run_timeout_s && !(*options.run_timeout_s > 0)) {
@@ -396,7 +403,8 @@ std::filesystem::path RunExperiment(const ExperimentConfig& config, const Runner
     if (!found) {
       std::string valid;
       for (const PlannerVariant& v : config.variants) valid += (valid.empty() ? "" : ", ") + v.name;
-      throw std::runtime_error(fmt::format("unknown planner '{}' (the config has: {})", name, valid));
+      throw std::runtime_error(
+          fmt::format("unknown planner '{}' (the config has: {})", name, valid));
     }
   }
   std::set<std::string> wanted_scenarios;
@@ -406,7 +414,8 @@ std::filesystem::path RunExperiment(const ExperimentConfig& config, const Runner
     if (!found) {
       std::string valid;
       for (const ScenarioSpec& s : config.scenarios) valid += (valid.empty() ? "" : ", ") + s.name;
-      throw std::runtime_error(fmt::format("unknown scenario '{}' (the config has: {})", name, valid));
+      throw std::runtime_error(
+          fmt::format("unknown scenario '{}' (the config has: {})", name, valid));
     }
     wanted_scenarios.insert(name);
   }
@@ -415,8 +424,9 @@ std::filesystem::path RunExperiment(const ExperimentConfig& config, const Runner
     for (const PlannerVariant& v : config.variants) {
       const auto [it, inserted] = stems.emplace(TraceStem(v.name), v.name);
       if (!inserted) {
-        throw std::runtime_error(fmt::format("variants '{}' and '{}' have the same trace file name '{}'",
-                                             it->second, v.name, it->first));
+        throw std::runtime_error(
+            fmt::format("variants '{}' and '{}' have the same trace file name '{}'", it->second,
+                        v.name, it->first));
       }
     }
   }
@@ -461,11 +471,13 @@ std::filesystem::path RunExperiment(const ExperimentConfig& config, const Runner
           all_runs[index].variant != table.Text(r, "variant") ||
           all_runs[index].scenario != table.Text(r, "scenario") ||
           std::to_string(all_runs[index].run) != table.Text(r, "run")) {
-        throw std::runtime_error(fmt::format("{}: row {} (run_index {}) does not match the config's runs",
-                                             runs_csv.string(), r + 2, index));
+        throw std::runtime_error(
+            fmt::format("{}: row {} (run_index {}) does not match the config's runs",
+                        runs_csv.string(), r + 2, index));
       }
       if (!done.insert(index).second) {
-        throw std::runtime_error(fmt::format("{}: run_index {} appears twice", runs_csv.string(), index));
+        throw std::runtime_error(
+            fmt::format("{}: run_index {} appears twice", runs_csv.string(), index));
       }
     }
     existing.rows = std::move(table.rows);
@@ -537,7 +549,8 @@ std::filesystem::path RunExperiment(const ExperimentConfig& config, const Runner
   std::map<std::string, int> runs_per_planner;
   for (const PlannedRun& p : todo) ++runs_per_planner[p.key.planner];
   const int workers = std::max(1, std::min<int>(jobs, static_cast<int>(todo.size())));
-  ProgressReporter progress(runs_per_planner, static_cast<int>(done.size()), workers, options.progress);
+  ProgressReporter progress(runs_per_planner, static_cast<int>(done.size()), workers,
+                            options.progress);
 
   std::mutex factory_mutex;
   auto run_one = [&](const PlannedRun& planned) {
@@ -549,17 +562,20 @@ std::filesystem::path RunExperiment(const ExperimentConfig& config, const Runner
     RunFailure failure;
     bool failed = false;
     if (options.isolate) {
-      const double limit = options.run_timeout_s.value_or(DefaultRunTimeout(*planned.variant, scenario.spec()));
+      const double limit =
+          options.run_timeout_s.value_or(DefaultRunTimeout(*planned.variant, scenario.spec()));
       const ChildResult child = RunInChild(
           [&] { return ExecuteRun(planned, scenario, config_hash, traces, nullptr); }, limit);
       if (child.status == ChildStatus::kError) {
         throw std::runtime_error(fmt::format("run {} of {} on {}: {}", planned.key.run,
-                                             planned.key.variant, planned.key.scenario, child.detail));
+                                             planned.key.variant, planned.key.scenario,
+                                             child.detail));
       }
       if (child.status == ChildStatus::kOk) {
         record = child.output;
       } else {
-        const char* outcome = child.status == ChildStatus::kCrash ? "planner_crash" : "planner_hang";
+        const char* outcome =
+            child.status == ChildStatus::kCrash ? "planner_crash" : "planner_hang";
         record = FailureRowText(planned.key, config_hash, outcome);
         failure = {planned.key.run_index, planned.key.variant, planned.key.scenario,
                    planned.key.run, outcome, child.detail};
@@ -570,21 +586,24 @@ std::filesystem::path RunExperiment(const ExperimentConfig& config, const Runner
     }
     appender.Append(record);
     manifest.RunDone(failed ? &failure : nullptr);
-    progress.RunDone(planned.key.planner,
-                     std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+    progress.RunDone(
+        planned.key.planner,
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
   };
 
   if (workers == 1) {
     for (const PlannedRun& planned : todo) run_one(planned);
   } else {
-    // Lift TBB's default cap (the hardware threads) so that --jobs above the core count is honoured.
+    // Lift TBB's default cap (the hardware threads) so that --jobs above the core count is
+    // honoured.
     const tbb::global_control parallelism(tbb::global_control::max_allowed_parallelism,
                                           static_cast<std::size_t>(workers));
     tbb::task_arena arena(workers);
     arena.execute([&] {
       tbb::parallel_for(tbb::blocked_range<std::size_t>(0, todo.size(), 1),
                         [&](const tbb::blocked_range<std::size_t>& range) {
-                          for (std::size_t i = range.begin(); i != range.end(); ++i) run_one(todo[i]);
+                          for (std::size_t i = range.begin(); i != range.end(); ++i)
+                            run_one(todo[i]);
                         });
     });
   }

@@ -137,8 +137,8 @@ void RunsTable::SortByRunIndex() {
     try {
       index = std::stoll(rows[r][column]);
     } catch (const std::exception&) {
-      throw std::runtime_error(fmt::format("runs.csv row {}: run_index '{}' is not an integer", r + 2,
-                                           rows[r][column]));
+      throw std::runtime_error(
+          fmt::format("runs.csv row {}: run_index '{}' is not an integer", r + 2, rows[r][column]));
     }
     order.emplace_back(index, r);
   }

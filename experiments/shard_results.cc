@@ -28,7 +28,8 @@ Shard ReadShard(const std::filesystem::path& dir) {
   shard.dir = dir;
   const std::filesystem::path manifest = dir / "manifest.yaml";
   if (!std::filesystem::exists(dir / "runs.csv") || !std::filesystem::exists(manifest)) {
-    throw std::runtime_error(dir.string() + ": not a results folder (needs runs.csv and manifest.yaml)");
+    throw std::runtime_error(dir.string() +
+                             ": not a results folder (needs runs.csv and manifest.yaml)");
   }
   try {
     shard.manifest = YAML::LoadFile(manifest.string());
@@ -41,7 +42,8 @@ Shard ReadShard(const std::filesystem::path& dir) {
                              "run it again with --resume first");
   }
   if (!shard.manifest["config_hash"] || !shard.manifest["shard"]) {
-    throw std::runtime_error(manifest.string() + ": no config_hash / shard (not written by run_experiment?)");
+    throw std::runtime_error(manifest.string() +
+                             ": no config_hash / shard (not written by run_experiment?)");
   }
   std::tie(shard.index, shard.count) = ParseShard(shard.manifest["shard"].as<std::string>());
   shard.runs = ReadRunsCsv(dir / "runs.csv");
@@ -105,12 +107,13 @@ MergeReport MergeResults(const std::filesystem::path& out_dir,
                                            shard.count, shard.dir.string()));
     }
     report.shards_given.push_back(shard.index + 1);
-    report.expected_runs += shard.manifest["selected_runs"] ? shard.manifest["selected_runs"].as<long long>() : 0;
+    report.expected_runs +=
+        shard.manifest["selected_runs"] ? shard.manifest["selected_runs"].as<long long>() : 0;
     for (std::size_t r = 0; r < shard.runs.rows.size(); ++r) {
       if (shard.runs.Text(r, "config_hash") != report.config_hash) {
-        throw std::runtime_error(fmt::format("{}/runs.csv row {} has config hash {}, its manifest {}",
-                                             shard.dir.string(), r + 2,
-                                             shard.runs.Text(r, "config_hash"), report.config_hash));
+        throw std::runtime_error(fmt::format(
+            "{}/runs.csv row {} has config hash {}, its manifest {}", shard.dir.string(), r + 2,
+            shard.runs.Text(r, "config_hash"), report.config_hash));
       }
       const std::string& index = shard.runs.Text(r, "run_index");
       const auto [it, inserted] = origin.emplace(index, shard.dir.string());

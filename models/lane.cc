@@ -114,7 +114,8 @@ Lane::Lane(int index, std::vector<std::vector<Vec2>> left_chains,
     if (it == true_length.begin()) return 0.0;
     if (it == true_length.end()) return rough_param.back();
     const std::size_t j = static_cast<std::size_t>(it - true_length.begin());
-    const double f = (p - true_length[j - 1]) / std::max(1e-12, true_length[j] - true_length[j - 1]);
+    const double f =
+        (p - true_length[j - 1]) / std::max(1e-12, true_length[j] - true_length[j - 1]);
     return rough_param[j - 1] + f * (rough_param[j] - rough_param[j - 1]);
   };
   // Knots every ~2 m: dense enough for tapers and ramps, sparse enough that the metre-scale

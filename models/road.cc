@@ -11,7 +11,9 @@ const char* ToString(Side side) { return side == Side::kLeft ? "left" : "right";
 
 Road::Road(std::vector<Lane> lanes, std::vector<LaneAttributes> attributes,
            std::vector<std::vector<NeighborInterval>> neighbors)
-    : lanes_(std::move(lanes)), attributes_(std::move(attributes)), neighbors_(std::move(neighbors)) {
+    : lanes_(std::move(lanes)),
+      attributes_(std::move(attributes)),
+      neighbors_(std::move(neighbors)) {
   if (attributes_.size() != lanes_.size() || neighbors_.size() != lanes_.size()) {
     throw std::invalid_argument("Road: need one attribute set and one neighbour list per lane");
   }

@@ -32,7 +32,8 @@ struct YieldingSettings {
   double yield_range = 50.0;                ///< [m], key yield_range_m
   double max_speed_difference = 5.0;        ///< [m/s], key yield_max_speed_difference_mps
   double nose_in_offset = 0.3;              ///< [m], key nose_in_offset_m
-  double nose_in_heading = 0.5 * 3.14159265358979323846 / 180.0;  ///< [rad], key nose_in_heading_deg
+  double nose_in_heading =
+      0.5 * 3.14159265358979323846 / 180.0;  ///< [rad], key nose_in_heading_deg
   double zipper_zone = 50.0;                ///< [m] before the merger's lane end, key zipper_zone_m
 
   /// The keys above, in the mapping of whoever owns these settings (the traffic settings, the
@@ -54,8 +55,10 @@ struct YieldingSettings {
 struct MergerView {
   double gap = 0.0;             ///< bumper gap from the driver's front to the merger's rear [m]
   double v = 0.0;               ///< [m/s]
-  double toward_offset = 0.0;   ///< its centre's offset from its lane centre towards the driver's lane [m]
-  double toward_heading = 0.0;  ///< its heading relative to its lane towards the driver's lane [rad]
+  double toward_offset =
+      0.0;  ///< its centre's offset from its lane centre towards the driver's lane [m]
+  double toward_heading =
+      0.0;  ///< its heading relative to its lane towards the driver's lane [rad]
   double to_lane_end = 0.0;     ///< from its front to where its lane ends for merging [m]
   bool changing_toward = false; ///< a model-driven merger changing into the driver's lane
 };

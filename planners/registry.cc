@@ -61,7 +61,8 @@ void RegisterPlannerForTesting(PlannerRegistration registration) {
     }
   }
   // RegisteredPlanners() refers to a non-const static vector: the cast is well-defined.
-  const_cast<std::vector<PlannerRegistration>&>(RegisteredPlanners()).push_back(std::move(registration));
+  const_cast<std::vector<PlannerRegistration>&>(RegisteredPlanners())
+      .push_back(std::move(registration));
 }
 
 }  // namespace merge

@@ -48,8 +48,8 @@ EnvCore::StepResult EnvCore::Step(const EgoControl& control) {
   // The step into the first collision / off-road state carries r_crash.
   const bool crashed = reason != reason_before && (reason == TerminationReason::kCollision ||
                                                    reason == TerminationReason::kOffRoad);
-  result.reward = PaperStepReward(scenario_->road(), scenario_->target_lane(), before, held, crashed,
-                                  options_.reward);
+  result.reward = PaperStepReward(scenario_->road(), scenario_->target_lane(), before, held,
+                                  crashed, options_.reward);
   if (simulation_->done()) {
     result.terminated = reason != TerminationReason::kDuration;
     result.truncated = reason == TerminationReason::kDuration;

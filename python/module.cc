@@ -78,7 +78,8 @@ std::unique_ptr<EnvCore> MakeEnv(const std::string& scenario_file, std::uint64_t
     options.seed = seed;
     const auto mode = ParseTrafficMode(traffic);
     if (!mode) {
-      throw py::value_error("traffic must be \"replay\", \"reactive\" or \"hybrid\", got \"" + traffic + "\"");
+      throw py::value_error("traffic must be \"replay\", \"reactive\" or \"hybrid\", got \"" +
+                            traffic + "\"");
     }
     options.settings.traffic.mode = *mode;
     if (!(control_period_s > 0.0) || !std::isfinite(control_period_s)) {
@@ -116,7 +117,8 @@ std::unique_ptr<EnvCore> MakeEnvFromExperiment(const std::string& config_file,
       if (planner_name.empty() ? variant == nullptr : v.name == planner_name) variant = &v;
     }
     if (variant == nullptr) {
-      throw py::value_error(config_file + ": no planner variant '" + planner_name + "' (" + names + ")");
+      throw py::value_error(config_file + ": no planner variant '" + planner_name + "' (" + names +
+                            ")");
     }
     EnvOptions options;
     options.seed = config.seed;
@@ -143,7 +145,8 @@ py::dict MetricsDict(const RunMetrics& metrics) {
 
 // The ego per frame: the columns of the runner's <stem>_run<k>.csv trace.
 py::array_t<double> EgoTrace(const SimulationTrace& trace) {
-  py::array_t<double> out({static_cast<py::ssize_t>(trace.ego.size()), static_cast<py::ssize_t>(12)});
+  py::array_t<double> out(
+      {static_cast<py::ssize_t>(trace.ego.size()), static_cast<py::ssize_t>(12)});
   auto view = out.mutable_unchecked<2>();
   for (std::size_t i = 0; i < trace.ego.size(); ++i) {
     const EgoSample& s = trace.ego[i];
@@ -188,42 +191,47 @@ PYBIND11_MODULE(_core, m) {
                   py::arg("scenario"), py::arg("planner"), py::arg("reward"),
                   py::arg("nearest_vehicles"), py::arg("lane_samples"),
                   py::arg("lane_sample_spacing_m"))
-      .def("reset",
-           [](EnvCore& env, std::uint64_t seed, int run) {
-             const merge::ObservationFeatures features = env.Reset(seed, run);
-             return mp::FeaturesToPython(features, env.options().features);
-           },
-           py::arg("seed"), py::arg("run"))
-      .def("step",
-           [](EnvCore& env, py::handle action) {
-             const merge::EgoControl control = mp::ControlFromPython(action, "the action");
-             EnvCore::StepResult result = env.Step(control);
-             return py::make_tuple(mp::FeaturesToPython(result.observation, env.options().features),
-                                   result.reward, result.terminated, result.truncated);
-           },
-           py::arg("action"))
+      .def(
+          "reset",
+          [](EnvCore& env, std::uint64_t seed, int run) {
+            const merge::ObservationFeatures features = env.Reset(seed, run);
+            return mp::FeaturesToPython(features, env.options().features);
+          },
+          py::arg("seed"), py::arg("run"))
+      .def(
+          "step",
+          [](EnvCore& env, py::handle action) {
+            const merge::EgoControl control = mp::ControlFromPython(action, "the action");
+            EnvCore::StepResult result = env.Step(control);
+            return py::make_tuple(mp::FeaturesToPython(result.observation, env.options().features),
+                                  result.reward, result.terminated, result.truncated);
+          },
+          py::arg("action"))
       .def("metrics", [](const EnvCore& env) { return mp::MetricsDict(env.Metrics()); })
       .def("ego_trace", [](const EnvCore& env) { return mp::EgoTrace(env.trace()); })
-      .def("termination", [](const EnvCore& env) { return std::string(merge::ToString(env.trace().termination)); })
-      .def("native_steps",
-           [](EnvCore& env, int steps, double a, double dtheta) {
-             // The same work as Env.step without Python (the step benchmark's reference): apply,
-             // simulate one control period, reward, encode the observation; reset at the end.
-             double seconds = 0.0;
-             double sink = 0.0;
-             {
-               py::gil_scoped_release release;
-               const auto start = std::chrono::steady_clock::now();
-               for (int i = 0; i < steps; ++i) {
-                 if (env.done()) env.Reset(env.seed(), env.run());
-                 const EnvCore::StepResult result = env.Step({a, dtheta});
-                 sink += result.reward + result.observation.ego[0];
-               }
-               seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-             }
-             return py::make_tuple(seconds, sink);
-           },
-           py::arg("steps"), py::arg("a"), py::arg("dtheta"))
+      .def("termination",
+           [](const EnvCore& env) { return std::string(merge::ToString(env.trace().termination)); })
+      .def(
+          "native_steps",
+          [](EnvCore& env, int steps, double a, double dtheta) {
+            // The same work as Env.step without Python (the step benchmark's reference): apply,
+            // simulate one control period, reward, encode the observation; reset at the end.
+            double seconds = 0.0;
+            double sink = 0.0;
+            {
+              py::gil_scoped_release release;
+              const auto start = std::chrono::steady_clock::now();
+              for (int i = 0; i < steps; ++i) {
+                if (env.done()) env.Reset(env.seed(), env.run());
+                const EnvCore::StepResult result = env.Step({a, dtheta});
+                sink += result.reward + result.observation.ego[0];
+              }
+              seconds =
+                  std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+            }
+            return py::make_tuple(seconds, sink);
+          },
+          py::arg("steps"), py::arg("a"), py::arg("dtheta"))
       .def_property_readonly("done", &EnvCore::done)
       .def_property_readonly("started", &EnvCore::started)
       .def_property_readonly("steps", &EnvCore::steps)
@@ -231,25 +239,43 @@ PYBIND11_MODULE(_core, m) {
       .def_property_readonly("run", &EnvCore::run)
       .def_property_readonly("observation_seed", &EnvCore::observation_seed)
       .def_property_readonly("traffic_seed", &EnvCore::traffic_seed)
-      .def_property_readonly("experiment_seed", [](const EnvCore& env) { return env.options().seed; })
-      .def_property_readonly("scenario_name", [](const EnvCore& env) { return env.scenario().spec().name; })
-      .def_property_readonly("duration_s", [](const EnvCore& env) { return env.scenario().spec().duration_s; })
-      .def_property_readonly("target_lane", [](const EnvCore& env) { return env.scenario().target_lane(); })
-      .def_property_readonly("ego_length", [](const EnvCore& env) { return env.scenario().ego_length(); })
-      .def_property_readonly("ego_width", [](const EnvCore& env) { return env.scenario().ego_width(); })
-      .def_property_readonly("traffic", [](const EnvCore& env) {
-        return std::string(merge::ToString(merge::ApplyTrafficOverride(env.options().settings.traffic, env.scenario().spec().traffic).mode));
-      })
-      .def_property_readonly("control_period_s", [](const EnvCore& env) {
-        // The simulator holds a control for a whole number of frames.
-        const double dt = env.scenario().frame_period();
-        return std::max(1L, std::lround(env.options().settings.control_period / dt)) * dt;
-      })
-      .def_property_readonly("limits", [](const EnvCore& env) {
-        const merge::VehicleLimits& l = env.options().settings.limits;
-        return py::make_tuple(l.a_min, l.a_max, l.dtheta_max);
-      })
-      .def_property_readonly("nearest_vehicles", [](const EnvCore& env) { return env.options().features.nearest_vehicles; })
-      .def_property_readonly("lane_samples", [](const EnvCore& env) { return env.options().features.lane_samples; })
-      .def_property_readonly("lane_sample_spacing_m", [](const EnvCore& env) { return env.options().features.lane_sample_spacing; });
+      .def_property_readonly("experiment_seed",
+                             [](const EnvCore& env) { return env.options().seed; })
+      .def_property_readonly("scenario_name",
+                             [](const EnvCore& env) { return env.scenario().spec().name; })
+      .def_property_readonly("duration_s",
+                             [](const EnvCore& env) { return env.scenario().spec().duration_s; })
+      .def_property_readonly("target_lane",
+                             [](const EnvCore& env) { return env.scenario().target_lane(); })
+      .def_property_readonly("ego_length",
+                             [](const EnvCore& env) { return env.scenario().ego_length(); })
+      .def_property_readonly("ego_width",
+                             [](const EnvCore& env) { return env.scenario().ego_width(); })
+      .def_property_readonly("traffic",
+                             [](const EnvCore& env) {
+                               return std::string(merge::ToString(
+                                   merge::ApplyTrafficOverride(env.options().settings.traffic,
+                                                               env.scenario().spec().traffic)
+                                       .mode));
+                             })
+      .def_property_readonly(
+          "control_period_s",
+          [](const EnvCore& env) {
+            // The simulator holds a control for a whole number of frames.
+            const double dt = env.scenario().frame_period();
+            return std::max(1L, std::lround(env.options().settings.control_period / dt)) * dt;
+          })
+      .def_property_readonly("limits",
+                             [](const EnvCore& env) {
+                               const merge::VehicleLimits& l = env.options().settings.limits;
+                               return py::make_tuple(l.a_min, l.a_max, l.dtheta_max);
+                             })
+      .def_property_readonly(
+          "nearest_vehicles",
+          [](const EnvCore& env) { return env.options().features.nearest_vehicles; })
+      .def_property_readonly("lane_samples",
+                             [](const EnvCore& env) { return env.options().features.lane_samples; })
+      .def_property_readonly("lane_sample_spacing_m", [](const EnvCore& env) {
+        return env.options().features.lane_sample_spacing;
+      });
 }

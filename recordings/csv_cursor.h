@@ -257,9 +257,10 @@ void ParseListCell(const CsvCursor& csv, std::size_t column, std::string_view ce
         ok = TryParseInteger(item, &value);
       }
       if (!ok) {
-        csv.FailCell(column, fmt::format("expected a ';'-separated list of {}, got {} (item {})",
-                                         std::is_floating_point_v<T> ? "finite numbers" : "integers",
-                                         Quote(cell), Quote(item)));
+        csv.FailCell(column,
+                     fmt::format("expected a ';'-separated list of {}, got {} (item {})",
+                                 std::is_floating_point_v<T> ? "finite numbers" : "integers",
+                                 Quote(cell), Quote(item)));
       }
       out->values.push_back(value);
       if (semicolon == std::string_view::npos) break;
@@ -269,6 +270,8 @@ void ParseListCell(const CsvCursor& csv, std::size_t column, std::string_view ce
   out->offsets.push_back(static_cast<std::uint32_t>(out->values.size()));
 }
 
-inline std::string FileName(const std::string& path) { return std::filesystem::path(path).filename().string(); }
+inline std::string FileName(const std::string& path) {
+  return std::filesystem::path(path).filename().string();
+}
 
 }  // namespace merge::csv

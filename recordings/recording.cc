@@ -151,7 +151,8 @@ TrackRow TrackColumns::Row(std::size_t i) const {
   r.lon_acceleration = lon_acceleration.size() == 0 ? r.lon_acceleration : lon_acceleration[i];
   r.lat_acceleration = lat_acceleration.size() == 0 ? r.lat_acceleration : lat_acceleration[i];
   r.traveled_distance = traveled_distance.size() == 0 ? r.traveled_distance : traveled_distance[i];
-  r.lat_lane_center_offset = lat_lane_center_offset.size() == 0 ? r.lat_lane_center_offset : lat_lane_center_offset[i];
+  r.lat_lane_center_offset =
+      lat_lane_center_offset.size() == 0 ? r.lat_lane_center_offset : lat_lane_center_offset[i];
   r.lane_width = lane_width.size() == 0 ? r.lane_width : lane_width[i];
   r.lanelet_id = lanelet_id.size() == 0 ? r.lanelet_id : lanelet_id[i];
   r.lane_change = lane_change.size() == 0 ? r.lane_change : lane_change[i];
@@ -168,7 +169,8 @@ TrackRow TrackColumns::Row(std::size_t i) const {
   r.left_alongside_id = left_alongside_id.size() == 0 ? r.left_alongside_id : left_alongside_id[i];
   r.right_lead_id = right_lead_id.size() == 0 ? r.right_lead_id : right_lead_id[i];
   r.right_rear_id = right_rear_id.size() == 0 ? r.right_rear_id : right_rear_id[i];
-  r.right_alongside_id = right_alongside_id.size() == 0 ? r.right_alongside_id : right_alongside_id[i];
+  r.right_alongside_id =
+      right_alongside_id.size() == 0 ? r.right_alongside_id : right_alongside_id[i];
   r.odr_road_id = odr_road_id.size() == 0 ? r.odr_road_id : odr_road_id[i];
   r.odr_section_no = odr_section_no.size() == 0 ? r.odr_section_no : odr_section_no[i];
   r.odr_lane_id = odr_lane_id.size() == 0 ? r.odr_lane_id : odr_lane_id[i];
@@ -198,7 +200,8 @@ Recording::Recording(RecordingMeta meta, std::vector<TrackMeta> tracks, TrackCol
   // ReadOptions); trackId and frame always have one.
   const std::size_t n = rows_.frame.size();
   if (rows_.track_id.size() != n) {
-    fail(fmt::format("columns of unequal length ({} track ids vs {} frames)", rows_.track_id.size(), n));
+    fail(fmt::format("columns of unequal length ({} track ids vs {} frames)", rows_.track_id.size(),
+                     n));
   }
   const auto sizes = rows_.ColumnSizes();
   for (std::size_t s : sizes) {
@@ -283,7 +286,8 @@ Recording::Recording(RecordingMeta meta, std::vector<TrackMeta> tracks, TrackCol
   const std::size_t num_frames = static_cast<std::size_t>(frame_span);
   frame_offsets_.assign(num_frames + 1, 0);
   for (int f : rows_.frame) ++frame_offsets_[f - first_frame_ + 1];
-  for (std::size_t i = 1; i < frame_offsets_.size(); ++i) frame_offsets_[i] += frame_offsets_[i - 1];
+  for (std::size_t i = 1; i < frame_offsets_.size(); ++i)
+    frame_offsets_[i] += frame_offsets_[i - 1];
   frame_rows_.resize(n);
   std::vector<std::uint32_t> cursor(frame_offsets_.begin(), frame_offsets_.end() - 1);
   for (std::size_t r = 0; r < n; ++r) {

@@ -294,7 +294,8 @@ bool ClosedLoopSimulation::AwaitsControl() const {
 }
 
 Observation ClosedLoopSimulation::Observe() {
-  if (!AwaitsControl()) throw std::logic_error("ClosedLoopSimulation::Observe: no planning call now");
+  if (!AwaitsControl())
+    throw std::logic_error("ClosedLoopSimulation::Observe: no planning call now");
   return ObservationNow();
 }
 

@@ -101,7 +101,8 @@ struct TrafficDriver {
 
 /// The driver of track `track_id` in the run with `traffic_seed`: a generator seeded by
 /// std::seed_seq{seed (2 words), track_id} draws, in this order, desired_speed_factor,
-/// time_headway, politeness, lane_change_duration, yield_decel. recorded_mean_speed [m/s] (clamped to >= 1).
+/// time_headway, politeness, lane_change_duration, yield_decel. recorded_mean_speed [m/s] (clamped
+/// to >= 1).
 TrafficDriver DrawTrafficDriver(const TrafficSettings& settings, double recorded_mean_speed,
                                 std::uint64_t traffic_seed, int track_id);
 

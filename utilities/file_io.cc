@@ -14,7 +14,8 @@ void WriteFileAtomically(const std::filesystem::path& file, const std::string& t
   const std::filesystem::path temporary = file.string() + ".tmp";
   const int fd = ::open(temporary.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (fd < 0) {
-    throw std::runtime_error(fmt::format("cannot write {}: {}", temporary.string(), std::strerror(errno)));
+    throw std::runtime_error(
+        fmt::format("cannot write {}: {}", temporary.string(), std::strerror(errno)));
   }
   std::size_t written = 0;
   while (written < text.size()) {
@@ -22,7 +23,8 @@ void WriteFileAtomically(const std::filesystem::path& file, const std::string& t
     if (n < 0 && errno == EINTR) continue;
     if (n < 0) {
       ::close(fd);
-      throw std::runtime_error(fmt::format("cannot write {}: {}", temporary.string(), std::strerror(errno)));
+      throw std::runtime_error(
+          fmt::format("cannot write {}: {}", temporary.string(), std::strerror(errno)));
     }
     written += static_cast<std::size_t>(n);
   }

@@ -1,7 +1,8 @@
 #pragma once
-// Portable random sampling (the synthetic ExiD generator, the reactive traffic's drivers): every sampler uses only the bits of a
-// std::mt19937_64 passed in (no std::*_distribution, whose output differs between standard
-// libraries), so the same seed writes the same recordings with every compiler.
+// Portable random sampling (the synthetic ExiD generator, the reactive traffic's drivers): every
+// sampler uses only the bits of a std::mt19937_64 passed in (no std::*_distribution, whose output
+// differs between standard libraries), so the same seed writes the same recordings with every
+// compiler.
 
 #include <cstdint>
 #include <random>

@@ -33,11 +33,13 @@ std::uint64_t StableHashAppend(std::uint64_t hash, std::string_view text) {
 }
 
 std::uint64_t ObservationSeed(std::uint64_t experiment_seed, std::string_view scenario, int run) {
-  return Derive(experiment_seed, "observation", StableHash(scenario), static_cast<std::uint64_t>(run), 0);
+  return Derive(experiment_seed, "observation", StableHash(scenario),
+                static_cast<std::uint64_t>(run), 0);
 }
 
 std::uint64_t TrafficSeed(std::uint64_t experiment_seed, std::string_view scenario, int run) {
-  return Derive(experiment_seed, "traffic", StableHash(scenario), static_cast<std::uint64_t>(run), 0);
+  return Derive(experiment_seed, "traffic", StableHash(scenario), static_cast<std::uint64_t>(run),
+                0);
 }
 
 std::uint64_t PlannerSeed(std::uint64_t experiment_seed, std::string_view planner,

@@ -157,7 +157,8 @@ struct MergeProposal {
 /// What the policy remembers between decisions.
 struct MergePolicyState {
   int from_lane = -1, to_lane = -1;  ///< change in progress, or to_lane < 0
-  int gap_follower_id = -2, gap_leader_id = -2;  ///< track ids of the chosen gap (-1: open, -2: none)
+  int gap_follower_id = -2,
+      gap_leader_id = -2;  ///< track ids of the chosen gap (-1: open, -2: none)
   int aborts = 0;
   /// Headway relaxation after a change into a short gap: the IDM headway starts at relax_tau and
   /// returns to tau over relax_time_s; relax_left is the time still to go [s].

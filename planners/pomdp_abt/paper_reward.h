@@ -26,7 +26,8 @@ inline double LaneChangePenalty(const PomdpAbtRewardSettings& w, double p, doubl
                                 double length, double d_des) {
   const double remaining = length - p;
   double time_left = 0.0;
-  if (remaining > 0.0) time_left = v > 0.0 ? remaining / v : std::numeric_limits<double>::infinity();
+  if (remaining > 0.0)
+    time_left = v > 0.0 ? remaining / v : std::numeric_limits<double>::infinity();
   time_left = std::max(time_left, w.min_time_left);
   return w.R_cst + w.R_end * (1.0 / time_left + p / length) + w.R_dist * d_des * d_des;
 }

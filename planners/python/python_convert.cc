@@ -13,7 +13,8 @@ py::object FromYaml(const YAML::Node& node) {
   if (!node.IsDefined() || node.IsNull()) return py::none();
   if (node.IsMap()) {
     py::dict dict;
-    for (const auto& item : node) dict[py::str(item.first.as<std::string>())] = FromYaml(item.second);
+    for (const auto& item : node)
+      dict[py::str(item.first.as<std::string>())] = FromYaml(item.second);
     return dict;
   }
   if (node.IsSequence()) {
@@ -49,7 +50,8 @@ YAML::Node ToYaml(py::handle value, const std::string& where) {
   if (py::isinstance<py::list>(value) || py::isinstance<py::tuple>(value)) {
     YAML::Node sequence(YAML::NodeType::Sequence);
     std::size_t i = 0;
-    for (const auto& item : value) sequence.push_back(ToYaml(item, where + "[" + std::to_string(i++) + "]"));
+    for (const auto& item : value)
+      sequence.push_back(ToYaml(item, where + "[" + std::to_string(i++) + "]"));
     return sequence;
   }
   throw std::invalid_argument(where + ": expected a dict, list, str, number, bool or None, got " +
@@ -63,8 +65,9 @@ py::dict FeaturesToPython(const ObservationFeatures& features,
   py::array_t<double> ego(kEgoFeatures, features.ego.data());
   py::array_t<double> vehicles({k, static_cast<py::ssize_t>(kVehicleFeatures)},
                                features.vehicles.data());
-  py::array_t<double> lanes({static_cast<py::ssize_t>(2), m, static_cast<py::ssize_t>(kLaneFeatures)},
-                            features.lanes.data());
+  py::array_t<double> lanes(
+      {static_cast<py::ssize_t>(2), m, static_cast<py::ssize_t>(kLaneFeatures)},
+      features.lanes.data());
   py::dict out;
   out["ego"] = std::move(ego);
   out["vehicles"] = std::move(vehicles);
@@ -87,7 +90,8 @@ EgoControl ControlFromPython(py::handle value, const std::string& what) {
   }
   if (array.ndim() != 1 || array.shape(0) != 2) {
     std::string shape = "(";
-    for (py::ssize_t i = 0; i < array.ndim(); ++i) shape += (i ? ", " : "") + std::to_string(array.shape(i));
+    for (py::ssize_t i = 0; i < array.ndim(); ++i)
+      shape += (i ? ", " : "") + std::to_string(array.shape(i));
     fail("got shape " + shape + (array.ndim() == 1 ? ",)" : ")"));
   }
   const EgoControl control{array.at(0), array.at(1)};

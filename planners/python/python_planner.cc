@@ -128,15 +128,16 @@ class PythonPlanner final : public Planner {
       python_observation["time"] = observation.time;
       const double deadline_s =
           std::chrono::duration<double>(budget.Deadline().time_since_epoch()).count();
-      const py::object python_budget =
-          budget_class_.get()(py::arg("time_ms") = budget.time_ms, py::arg("deadline") = deadline_s);
+      const py::object python_budget = budget_class_.get()(py::arg("time_ms") = budget.time_ms,
+                                                           py::arg("deadline") = deadline_s);
       const py::object returned = instance_.get().attr("plan")(python_observation, python_budget);
       py::object control = returned;
       if (py::isinstance<py::tuple>(returned) && py::len(returned) == 3) {
         const py::tuple items = returned.cast<py::tuple>();
         control = py::make_tuple(items[0], items[1]);
         if (!py::isinstance<py::dict>(items[2])) {
-          throw std::invalid_argument("plan() returned a third element that is not a dict of stats");
+          throw std::invalid_argument(
+              "plan() returned a third element that is not a dict of stats");
         }
         for (const auto& [key, value] : items[2].cast<py::dict>()) {
           result.stats[py::str(key).cast<std::string>()] = value.cast<double>();
@@ -197,7 +198,8 @@ std::unique_ptr<Planner> MakePythonPlanner(const yaml::RawNode& raw) {
     if (params_dict.is_none()) params_dict = py::dict();
     // Construct one instance now so a constructor that rejects its params fails at load.
     cls(params_dict);
-    return std::make_unique<PythonPlanner>(std::move(params), std::move(cls), std::move(params_dict));
+    return std::make_unique<PythonPlanner>(std::move(params), std::move(cls),
+                                           std::move(params_dict));
   } catch (const py::error_already_set& error) {
     throw yaml::YamlError(raw.file, raw.line, where, "an importable Python class taking its params",
                           "'" + params.module + "': " + Describe(error));

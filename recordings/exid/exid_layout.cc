@@ -90,7 +90,8 @@ fs::path LocateLanelet2Map(const fs::path& dataset_root, int location_id) {
 DatasetRecording LocateRecording(const fs::path& dataset_root, int recording_id) {
   DatasetRecording out;
   out.files = RecordingFilesIn(dataset_root / "data", recording_id);
-  for (const fs::path* file : {&out.files.recording_meta, &out.files.tracks_meta, &out.files.tracks}) {
+  for (const fs::path* file :
+       {&out.files.recording_meta, &out.files.tracks_meta, &out.files.tracks}) {
     std::error_code ec;
     if (!fs::is_regular_file(*file, ec)) {
       throw RecordingFormatError(file->string(), 0, "",

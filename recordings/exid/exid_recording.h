@@ -101,8 +101,8 @@ struct ReadOptions {
 
 /// Reads all three files and cross-checks them: every row's recordingId matches the meta, every
 /// track of tracks.csv is in tracksMeta and vice versa, frames are in [0, kMaxFrame] and strictly
-/// increase within a track, and each track's first/last frame and row count match tracksMeta. Throws
-/// RecordingFormatError naming the file, line and column.
+/// increase within a track, and each track's first/last frame and row count match tracksMeta.
+/// Throws RecordingFormatError naming the file, line and column.
 Recording ReadRecording(const RecordingFiles& files, const ReadOptions& options = {});
 /// ReadRecording(RecordingFilesIn(data_folder, recording_id)).
 Recording ReadRecording(const std::filesystem::path& data_folder, int recording_id);

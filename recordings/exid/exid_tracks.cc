@@ -160,9 +160,11 @@ class TrackIndexOf {
     if (!metas.empty() && metas.front().track_id >= 0 &&
         static_cast<std::size_t>(metas.back().track_id) < 4 * metas.size() + 1024) {
       dense_.assign(static_cast<std::size_t>(metas.back().track_id) + 1, -1);
-      for (std::size_t i = 0; i < metas.size(); ++i) dense_[metas[i].track_id] = static_cast<int>(i);
+      for (std::size_t i = 0; i < metas.size(); ++i)
+        dense_[metas[i].track_id] = static_cast<int>(i);
     } else {
-      for (std::size_t i = 0; i < metas.size(); ++i) sparse_[metas[i].track_id] = static_cast<int>(i);
+      for (std::size_t i = 0; i < metas.size(); ++i)
+        sparse_[metas[i].track_id] = static_cast<int>(i);
     }
   }
   // -1 for an id not in tracksMeta.

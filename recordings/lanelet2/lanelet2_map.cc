@@ -141,7 +141,8 @@ class MapParser {
   }
 
   void ReadWays(const pugi::xml_node& osm) {
-    for (pugi::xml_node element = osm.child("way"); element; element = element.next_sibling("way")) {
+    for (pugi::xml_node element = osm.child("way"); element;
+         element = element.next_sibling("way")) {
       if (IsDeleted(element)) continue;
       MapWay way;
       way.id = ReadId(element, "way");
@@ -249,9 +250,10 @@ class MapParser {
       if (way->second.node_ids[i] != way->second.node_ids[i - 1]) ++distinct;
     }
     if (distinct < 2) {
-      throw MapError(fmt::format("{}: lanelet relation {}: {} bound way {} has {} point(s), a bound "
-                                 "needs at least two",
-                                 Where(found), id, role, ref, distinct));
+      throw MapError(
+          fmt::format("{}: lanelet relation {}: {} bound way {} has {} point(s), a bound "
+                      "needs at least two",
+                      Where(found), id, role, ref, distinct));
     }
     return ref;
   }

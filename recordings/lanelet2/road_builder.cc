@@ -36,7 +36,8 @@ ChangeDirections WayChangeDirections(const MapWay& way) {
     return {yes, yes};
   }
   if (has("lane_change:left") || has("lane_change:right")) {
-    return {IsYes(TagOr(way.tags, "lane_change:left")), IsYes(TagOr(way.tags, "lane_change:right"))};
+    return {IsYes(TagOr(way.tags, "lane_change:left")),
+            IsYes(TagOr(way.tags, "lane_change:right"))};
   }
   const std::string type = way.type();
   if (type == "virtual") return {true, true};  // documented deviation from lanelet2's default

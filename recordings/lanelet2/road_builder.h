@@ -25,11 +25,12 @@
 // lanelet's p span on the owning lane; consecutive spans with the same neighbour lane and the
 // same change_allowed are merged. change_allowed is lanelet2's lane-change rule for the shared
 // bound (GenericTrafficRules::laneChangeType): the tags lane_change (both directions) or
-// lane_change:left / lane_change:right (each read on its own, absent = no) if present; else line_thin/line_thick `dashed` allows both directions,
-// `dashed_solid` only a change to the right and `solid_dashed` only to the left (both in the
-// way's stored direction, swapped when the bound is inverted); every other marking (solid,
-// solid_solid, road_border, curbstone, ...) forbids it. Deviation from lanelet2's default:
-// `virtual` bounds allow a change (they separate lanes without any marking).
+// lane_change:left / lane_change:right (each read on its own, absent = no) if present; else
+// line_thin/line_thick `dashed` allows both directions, `dashed_solid` only a change to the right
+// and `solid_dashed` only to the left (both in the way's stored direction, swapped when the bound
+// is inverted); every other marking (solid, solid_solid, road_border, curbstone, ...) forbids it.
+// Deviation from lanelet2's default: `virtual` bounds allow a change (they separate lanes without
+// any marking).
 
 #include <cstdint>
 #include <map>

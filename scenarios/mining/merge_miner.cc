@@ -260,7 +260,8 @@ class RecordingMiner {
     int end_frame = *passed_frame + Frames(params_.margin_s);
     const int step_frames = Frames(params_.duration_step_s);
     if (step_frames > 0) {
-      end_frame = start_frame + (end_frame - start_frame + step_frames - 1) / step_frames * step_frames;
+      end_frame =
+          start_frame + (end_frame - start_frame + step_frames - 1) / step_frames * step_frames;
     }
     end_frame = std::min({end_frame, meta.final_frame, recording_last});
     const double duration = (end_frame - start_frame) / fps_;

@@ -415,7 +415,8 @@ std::string ManifestText(const fs::path& root) {
   return text;
 }
 
-std::vector<std::string> CompareManifest(const std::string& expected_manifest, const fs::path& root) {
+std::vector<std::string> CompareManifest(const std::string& expected_manifest,
+                                         const fs::path& root) {
   auto parse = [](const std::string& text) {
     std::map<std::string, std::string> entries;  // path -> "hash size"
     std::istringstream in(text);

@@ -27,7 +27,7 @@ constexpr double kReferenceAfterEnd = 600.0;
 
 }  // namespace
 
-// ---- Location geometry ----------------------------------------------------------------------------
+// ---- Location geometry --------------------------------------------------------------------------
 
 double SyntheticLocation::CurveCurvature() const {
   // 1 / inf = 0: a straight road.
@@ -578,7 +578,7 @@ void SyntheticLocation::BuildMap() {
   }
 }
 
-// ---- OSM ------------------------------------------------------------------------------------------
+// ---- OSM ----------------------------------------------------------------------------------------
 
 std::string Lanelet2OsmText(const SyntheticLocation& location) {
   const LocationParams& p = location.params();

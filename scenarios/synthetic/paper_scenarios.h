@@ -20,7 +20,7 @@
 
 namespace merge::synthetic {
 
-// ---- Scenarios and generation --------------------------------------------------------------------
+// ---- Scenarios and generation -------------------------------------------------------------------
 
 /// The paper's three scenarios (Results).
 enum class ScenarioKind {
@@ -95,7 +95,8 @@ bool SimulateAttempt(const SyntheticLocation& location, const SyntheticScenario&
 
 /// Tries attempts 0, 1, ... (rng seeded from seed_seq{seed, recording_id, attempt}) until one
 /// meets the criteria. Deterministic. Throws GenerationError if none does.
-GeneratedRecording GenerateRecording(const SyntheticLocation& location, const SyntheticScenario& spec,
+GeneratedRecording GenerateRecording(const SyntheticLocation& location,
+                                     const SyntheticScenario& spec,
                                      const GeneratorParams& params = GeneratorParams());
 
 /// The scenario YAML (merge::ScenarioSpec of scenarios/scenario.h) for a generated recording:

@@ -59,7 +59,9 @@ Driver SuiteTraffic::MainDriver(Corridor lane, bool truck) {
     return d;
   }
   Driver d = SampleCar(rng_);
-  const double bonus = lane == Corridor::kLeftMain ? 2.0 : lane == Corridor::kMiddleMain ? 1.0 : 0.0;
+  const double bonus = lane == Corridor::kLeftMain     ? 2.0
+                       : lane == Corridor::kMiddleMain ? 1.0
+                                                       : 0.0;
   d.idm.v_des = ClampedNormal(rng_, regime_.car_speed + bonus, 3.0, 22.0, 42.0);
   d.coop_decel *= regime_.coop_scale;
   return d;
@@ -131,9 +133,10 @@ void SuiteTraffic::Spawn(double t) {
     if (truck && platoon_left_[i] > 0) --platoon_left_[i];
     const double factor = LaneFlowFactor(i, lanes.size());
     const double mean = 3600.0 / (regime_.lane_flow * factor);
-    next_arrival_[i] = truck && platoon_left_[i] > 0
-                           ? t + Uniform(rng_, kPlatoonHeadwayMin, kPlatoonHeadwayMax)
-                           : t + kMinHeadway - (mean - kMinHeadway) * std::log(1.0 - Uniform01(rng_));
+    next_arrival_[i] =
+        truck && platoon_left_[i] > 0
+            ? t + Uniform(rng_, kPlatoonHeadwayMin, kPlatoonHeadwayMax)
+            : t + kMinHeadway - (mean - kMinHeadway) * std::log(1.0 - Uniform01(rng_));
   }
   if (t >= next_ramp_arrival_) {
     Driver drv = SampleCar(rng_);
@@ -199,7 +202,8 @@ double SuiteTraffic::CarFollowing(const Agent& a, const Snapshot& snap, double t
       if (lead.pos >= 0 && lead.gap + (lead.v - self.v) < need) {
         IdmParams virtual_leader = idm;
         virtual_leader.tau = 0.6 * idm.tau;
-        const double a_gap = IdmAcceleration(self.v, lead.v, std::max(lead.gap, 0.5), virtual_leader);
+        const double a_gap =
+            IdmAcceleration(self.v, lead.v, std::max(lead.gap, 0.5), virtual_leader);
         acc = std::min(acc, std::max(a_gap, -3.0));
       }
     }
@@ -245,7 +249,8 @@ bool SuiteTraffic::AcceptsGap(const MergerTraits& traits, double u, double v, co
   }
   return !gap.has_lag() ||
          (gap.lag_gap >= g_min &&
-          gap.lag_gap + (v - gap.lag_v) * 1.0 >= std::max(g_min, traits.t_lag * gap.lag_v * shrink) &&
+          gap.lag_gap + (v - gap.lag_v) * 1.0 >=
+              std::max(g_min, traits.t_lag * gap.lag_v * shrink) &&
           IdmAcceleration(gap.lag_v, v, gap.lag_gap, follower) >= -(1.5 + 1.5 * u));
 }
 

@@ -7,10 +7,10 @@
 // drivers are the traffic core's IDM / MOBIL drivers (trucks enter in the right lane, in platoons
 // of the regime's size, and keep out of the left lane of three); right-lane drivers anticipate a
 // merger ahead (an incentive to move left) and yield to a signalling one within 50 m ahead that
-// is not more than 5 m/s slower than they are, when that costs at most their coop_decel. With an exit, a share of
-// right-lane drivers moves into the deceleration lane and leaves. Stop-and-go: past the end of
-// the map a bottleneck imposes a desired speed oscillating around a low mean, so queues and waves
-// run back through the merge zone.
+// is not more than 5 m/s slower than they are, when that costs at most their coop_decel. With an
+// exit, a share of right-lane drivers moves into the deceleration lane and leaves. Stop-and-go:
+// past the end of the map a bottleneck imposes a desired speed oscillating around a low mean, so
+// queues and waves run back through the merge zone.
 //
 // The human mergers (ramp_flow of them per hour) enter the ramp upstream of the map. On the
 // acceleration lane each adapts its speed to the target lane (desired speed: the target-lane

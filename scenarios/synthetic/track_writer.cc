@@ -165,8 +165,10 @@ WrittenTracks WriteTracks(const SyntheticLocation& location, const std::vector<A
     }
     if (count >= 13) {
       if (count != last - first) {
-        throw GenerationError(fmt::format("synthetic recording {}: vehicle {} leaves and "
-                                          "re-enters the recorded area", params.recording_id, a.uid));
+        throw GenerationError(
+            fmt::format("synthetic recording {}: vehicle {} leaves and "
+                        "re-enters the recorded area",
+                        params.recording_id, a.uid));
       }
       visible_range[a.uid] = {first, last};
       order.push_back(a.uid);
@@ -251,7 +253,8 @@ WrittenTracks WriteTracks(const SyntheticLocation& location, const std::vector<A
       row.lat_v = -vx[k] * sn + vy[k] * c;
       row.lon_a = ax[k] * c + ay[k] * sn;
       row.lat_a = -ax[k] * sn + ay[k] * c;
-      if (k > visible_range[uid].first) traveled += std::hypot(xs[k] - xs[k - 1], ys[k] - ys[k - 1]);
+      if (k > visible_range[uid].first)
+        traveled += std::hypot(xs[k] - xs[k - 1], ys[k] - ys[k - 1]);
       row.traveled = traveled;
       row.s = a.log[k].s;
       row.d = a.log[k].d;

@@ -59,7 +59,7 @@ struct Truth {
   bool in_lc = false;
   Corridor lc_from = Corridor::kRightMain, lc_to = Corridor::kRightMain;
   bool visible = false;  ///< inside the recorded area (else logged only as smoothing margin)
-  unsigned occ = 0;      ///< corridors the box overlaps (TrafficCore::Occupancy), as decisions see it
+  unsigned occ = 0;  ///< corridors the box overlaps (TrafficCore::Occupancy), as decisions see it
 };
 
 struct Agent {

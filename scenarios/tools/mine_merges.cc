@@ -65,7 +65,8 @@ int main(int argc, char** argv) {
   bool quiet = false;
   mining::MinerParams params;
   app.add_option("DATASET_DIR", dataset, "dataset root (holds data/ and maps/)")->required();
-  app.add_option("--recordings", recordings, "recording ids and ranges, e.g. 0-17,30 (default: all)");
+  app.add_option("--recordings", recordings,
+                 "recording ids and ranges, e.g. 0-17,30 (default: all)");
   app.add_option("--out", out, "folder for the scenario YAMLs and index.csv");
   app.add_option("--lead-s", params.lead_s,
                  "start at most this long before the human's lane change [s]")
@@ -122,8 +123,8 @@ int main(int argc, char** argv) {
         const std::string description = fmt::format(
             "mined: recording {}, track {} ({}), lane change after {:.1f} s", merge.recording_id,
             merge.ego_track_id, merge.ego_class, merge.human_merge_time_s);
-        merge::WriteFileAtomically(out_abs / file,
-                                   mining::MergeScenarioYaml(merge, name, description, dataset_dir));
+        merge::WriteFileAtomically(
+            out_abs / file, mining::MergeScenarioYaml(merge, name, description, dataset_dir));
         index += mining::IndexRow(merge, file) + '\n';
         ++merges;
       }

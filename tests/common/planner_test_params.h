@@ -16,7 +16,8 @@ inline yaml::RawNode PlannerTestParams(const std::string& type) {
   const YAML::Node node = YAML::Load(std::string("{module: random_shooting:RandomShootingPlanner, "
                                                  "python_path: [") +
                                      MERGE_SOURCE_DIR + "/examples/python]}");
-  return yaml::RawNode{node, std::string(MERGE_SOURCE_DIR) + "/tests/planner_test_params", "params", 1};
+  return yaml::RawNode{node, std::string(MERGE_SOURCE_DIR) + "/tests/planner_test_params", "params",
+                       1};
 }
 
 }  // namespace merge

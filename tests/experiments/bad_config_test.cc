@@ -126,7 +126,7 @@ TEST(BadConfigTest, EveryCorpusConfigIsIndexed) {
   }
 }
 
-// ---- run_experiment end to end -------------------------------------------------------------------
+// ---- run_experiment end to end ------------------------------------------------------------------
 
 // Every file under `dir` (relative path -> bytes).
 std::map<std::string, std::string> Snapshot(const fs::path& dir) {
@@ -166,8 +166,8 @@ TEST(BadConfigTest, RunExperimentRejectsEveryBadInputAndKeepsEarlierResults) {
   const fs::path logs = dir / "logs";
   fs::create_directories(logs);
   const fs::path good = kCorpus / Section()["valid"][0].as<std::string>();
-  const Invocation first =
-      RunExperimentBinary("'" + good.string() + "' --quiet --jobs 1 --out '" + results.string() + "'", logs);
+  const Invocation first = RunExperimentBinary(
+      "'" + good.string() + "' --quiet --jobs 1 --out '" + results.string() + "'", logs);
   ASSERT_EQ(first.status, 0) << first.out << first.err;
   const std::map<std::string, std::string> before = Snapshot(results);
   ASSERT_TRUE(before.count("runs.csv") && before.count("manifest.yaml") &&
@@ -244,10 +244,18 @@ TEST(BadConfigTest, DatasetBrokenAfterAGoodRunKeepsTheResults) {
   const std::vector<Edit> edits = {
       {map, "maps/no_lanes.osm", {"location1.osm: empty map: no lanelets"}},
       {map, "maps/lanelet_missing_way.osm", {"location1.osm:52:", "references missing way 7"}},
-      {data / "01_tracks.csv", "exid/tracks_nan_x.csv", {"01_tracks.csv:4:", "'xCenter'", "finite"}},
-      {data / "01_tracks.csv", "exid/tracks_frames_out_of_order.csv", {"01_tracks.csv:4:", "out of order"}},
-      {data / "01_tracksMeta.csv", "exid/tm_negative_width.csv", {"01_tracksMeta.csv:3:", "'width'", "> 0"}},
-      {data / "01_recordingMeta.csv", "exid/rm_inf_utm_origin.csv", {"01_recordingMeta.csv:2:", "'xUtmOrigin'"}},
+      {data / "01_tracks.csv",
+       "exid/tracks_nan_x.csv",
+       {"01_tracks.csv:4:", "'xCenter'", "finite"}},
+      {data / "01_tracks.csv",
+       "exid/tracks_frames_out_of_order.csv",
+       {"01_tracks.csv:4:", "out of order"}},
+      {data / "01_tracksMeta.csv",
+       "exid/tm_negative_width.csv",
+       {"01_tracksMeta.csv:3:", "'width'", "> 0"}},
+      {data / "01_recordingMeta.csv",
+       "exid/rm_inf_utm_origin.csv",
+       {"01_recordingMeta.csv:2:", "'xUtmOrigin'"}},
   };
   for (const Edit& edit : edits) {
     const std::string original = ReadText(edit.target);

@@ -45,7 +45,8 @@ class MisbehavingPlanner : public Planner {
         case Misbehaviour::kAbort: std::abort();
         case Misbehaviour::kHang:
           while (true) ::pause();
-        case Misbehaviour::kExit: std::_Exit(1);  // exit() would also run the parent's atexit handlers
+        case Misbehaviour::kExit:
+          std::_Exit(1);  // exit() would also run the parent's atexit handlers
       }
     }
     return PlanResult{};
@@ -88,7 +89,8 @@ TEST(IsolationTest, RunInChildReportsResultsCrashesHangsAndErrors) {
   const ChildResult hang = RunInChild([]() -> std::string { while (true) ::pause(); }, 0.3);
   EXPECT_EQ(hang.status, ChildStatus::kHang);
   EXPECT_LT(hang.wall_s, 3.0);
-  const ChildResult error = RunInChild([]() -> std::string { throw std::runtime_error("bad trace"); }, 5.0);
+  const ChildResult error =
+      RunInChild([]() -> std::string { throw std::runtime_error("bad trace"); }, 5.0);
   EXPECT_EQ(error.status, ChildStatus::kError);
   EXPECT_EQ(error.detail, "bad trace");
 }
@@ -125,19 +127,22 @@ TEST(IsolationTest, CrashesAndHangsAreRecordedAndTheExperimentGoesOn) {
   const YAML::Node failures = manifest["sessions"][0]["failures"];
   ASSERT_EQ(failures.size(), 8u);
   std::map<std::string, std::string> details;
-  for (const YAML::Node& f : failures) details[f["variant"].as<std::string>()] = f["detail"].as<std::string>();
+  for (const YAML::Node& f : failures)
+    details[f["variant"].as<std::string>()] = f["detail"].as<std::string>();
   EXPECT_NE(details["segfault"].find("signal 11"), std::string::npos) << details["segfault"];
   EXPECT_NE(details["abort"].find("signal 6"), std::string::npos) << details["abort"];
   EXPECT_NE(details["hang"].find("still running"), std::string::npos) << details["hang"];
   EXPECT_NE(details["exit"].find("exit status 1"), std::string::npos) << details["exit"];
   EXPECT_TRUE(manifest["sessions"][0]["isolate"].as<bool>());
   // The tables count the outcomes.
-  EXPECT_NE(testing::ReadText(dir / "out" / "summary.csv").find("outcome_planner_hang"), std::string::npos);
+  EXPECT_NE(testing::ReadText(dir / "out" / "summary.csv").find("outcome_planner_hang"),
+            std::string::npos);
 }
 
 TEST(IsolationTest, AnIsolatedRunGivesTheSameRowAsAnInProcessRun) {
   const auto dir = TempDir("isolate_same");
-  const ExperimentConfig config = LoadExperimentConfig(WriteConfig(dir, Config("  - {name: human, type: human}\n")));
+  const ExperimentConfig config =
+      LoadExperimentConfig(WriteConfig(dir, Config("  - {name: human, type: human}\n")));
   RunnerOptions options;
   options.progress = false;
   options.out_dir = dir / "in_process";

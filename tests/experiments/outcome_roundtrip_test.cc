@@ -41,7 +41,8 @@ std::vector<RunOutcome> AllOutcomes() {
 
 std::map<std::string, std::string> RowMap(const RunsTable& table, std::size_t row) {
   std::map<std::string, std::string> values;
-  for (std::size_t c = 0; c < table.header.size(); ++c) values[table.header[c]] = table.rows[row][c];
+  for (std::size_t c = 0; c < table.header.size(); ++c)
+    values[table.header[c]] = table.rows[row][c];
   return values;
 }
 

@@ -27,9 +27,11 @@ using testing::Shell;
 const fs::path& PaperResults() {
   static const fs::path results = [] {
     // One folder per test: ctest runs each test of this file as its own process, in parallel.
-    const fs::path dir = testing::TempDir(
-        std::string("paper_latex_") + ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    const ExperimentConfig config = LoadExperimentConfig(testing::kSource / "configs" / "paper.yaml");
+    const fs::path dir =
+        testing::TempDir(std::string("paper_latex_") +
+                         ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    const ExperimentConfig config =
+        LoadExperimentConfig(testing::kSource / "configs" / "paper.yaml");
     RunnerOptions options;
     options.progress = false;
     options.runs = 1;
@@ -43,7 +45,8 @@ const fs::path& PaperResults() {
                                   "human,pomdp_abt --out " +
                                   (options.out_dir / (std::string("figures_") + width)).string();
       if (Shell(command, dir / (std::string("plot_") + width + ".log")) != 0) {
-        ADD_FAILURE() << command << ":\n" << ReadText(dir / (std::string("plot_") + width + ".log"));
+        ADD_FAILURE() << command << ":\n"
+                      << ReadText(dir / (std::string("plot_") + width + ".log"));
       }
     }
     return options.out_dir;

@@ -2,8 +2,9 @@
 // (issue 5's "Reproduce the paper" criteria, checked per run on the first runs of the experiment):
 // it merges without collision in every scenario, within 4.5 s in scenario 1 and 9 s in scenarios 2
 // and 3, and in scenario 3 it holds its speed (mean acceleration before the merge, averaged over
-// the runs, within +-0.25 m/s^2) and merges behind the faster vehicle that passes it. The full 30-run experiment
-// is the README's main command; scripts/check_paper_results.py checks its runs.csv.
+// the runs, within +-0.25 m/s^2) and merges behind the faster vehicle that passes it. The full
+// 30-run experiment is the README's main command; scripts/check_paper_results.py checks its
+// runs.csv.
 
 #include <gtest/gtest.h>
 

@@ -61,7 +61,8 @@ TEST(PaperTablesTest, ChosenColumnsLabelsIntervalsAndBestValues) {
   const std::string wide = PaperTableTex(Rows(), options);
   EXPECT_THAT(wide, HasSubstr("\\usepackage{booktabs} (no other package)"));
   EXPECT_THAT(wide, HasSubstr("\\begin{tabular}{@{}llrrr@{}}"));
-  EXPECT_THAT(wide, HasSubstr("S1 early merge & human & \\textbf{100} & \\textbf{2.56} & \\textbf{0}"));
+  EXPECT_THAT(wide,
+              HasSubstr("S1 early merge & human & \\textbf{100} & \\textbf{2.56} & \\textbf{0}"));
   // A sweep variant of a labelled planner keeps its assignments; the CI row follows each row.
   EXPECT_THAT(wide, HasSubstr(" & POMDP-ABT [reward.R\\_acc=10] & 70 & 3.10 & 30 \\\\"));
   EXPECT_THAT(wide, HasSubstr("{\\scriptsize[40, 89]}"));  // Wilson 7/10
@@ -79,7 +80,8 @@ TEST(PaperTablesTest, ChosenColumnsLabelsIntervalsAndBestValues) {
 
   const std::string labels = LabelsCsv(Rows(), options);
   EXPECT_THAT(labels, HasSubstr("scenario,scenario1_early_merge,S1 early merge\n"));
-  EXPECT_THAT(labels, HasSubstr("variant,pomdp_abt[reward.R_acc=10],POMDP-ABT [reward.R_acc=10]\n"));
+  EXPECT_THAT(labels,
+              HasSubstr("variant,pomdp_abt[reward.R_acc=10],POMDP-ABT [reward.R_acc=10]\n"));
 
   options.columns = {"success", "fastness"};
   try {
@@ -138,7 +140,8 @@ TEST(PaperTablesConfigTest, TablesSectionAndLabelsAreReadAndValidated) {
       {"tables:\n  columns: [success, speed]\n",
        {":5: key 'tables.columns[1]': expected a paper table column (success,", "got 'speed'"}},
       {"tables:\n  labels: {scenario9: S9}\n",
-       {":5: key 'tables.labels.scenario9': expected the name of a scenario or planner of this config",
+       {":5: key 'tables.labels.scenario9': expected the name of a scenario or planner of this "
+        "config",
         "got 'scenario9'"}},
       {"tables:\n  labels: [a, b]\n", {"key 'tables.labels': expected a mapping"}},
       {"tables:\n  colums: [success]\n", {"key 'tables.colums'", "unknown key"}},
@@ -148,7 +151,8 @@ TEST(PaperTablesConfigTest, TablesSectionAndLabelsAreReadAndValidated) {
       LoadExperimentConfig(testing::WriteConfig(dir, Config(b.tables), "bad.yaml"));
       ADD_FAILURE() << b.tables << " was accepted";
     } catch (const yaml::YamlError& error) {
-      for (const std::string& part : b.parts) EXPECT_THAT(error.what(), HasSubstr(part)) << b.tables;
+      for (const std::string& part : b.parts)
+        EXPECT_THAT(error.what(), HasSubstr(part)) << b.tables;
     }
   }
 }

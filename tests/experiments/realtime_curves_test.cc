@@ -30,13 +30,13 @@ std::string Python() {
 TEST(RealtimeCurvesTest, BudgetSweepGivesCurvesTablesAndFigures) {
   const auto dir = TempDir("realtime_curves");
   const ExperimentConfig config = LoadExperimentConfig(WriteConfig(
-      dir,
-      "name: rt\nseed: 3\nruns: 1\nwrite_traces: true\nscenarios: [" + ShippedScenario(1) +
-          "]\nplanners:\n"
-          "  - {name: idm_mobil, type: idm_mobil, control_period_s: 0.2}\n"
-          "  - {name: pomdp_abt, type: pomdp_abt, params: {solver: {episodes: 0, particles: 100}}}\n"
-          "sweep:\n  mode: grid\n  include_base: false\n  parameters:\n"
-          "    - {setting: budget_ms, values: [5, 20]}\n"));
+      dir, "name: rt\nseed: 3\nruns: 1\nwrite_traces: true\nscenarios: [" + ShippedScenario(1) +
+               "]\nplanners:\n"
+               "  - {name: idm_mobil, type: idm_mobil, control_period_s: 0.2}\n"
+               "  - {name: pomdp_abt, type: pomdp_abt, params: {solver: {episodes: 0, particles: "
+               "100}}}\n"
+               "sweep:\n  mode: grid\n  include_base: false\n  parameters:\n"
+               "    - {setting: budget_ms, values: [5, 20]}\n"));
   RunnerOptions options;
   options.progress = false;
   options.out_dir = dir / "results";

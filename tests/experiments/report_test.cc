@@ -84,7 +84,8 @@ std::string SelfTest(const fs::path& report, const std::string& name) {
   Shell(command + " 2>/dev/null", scratch / (name + "_dom.html"));
   const std::string dom = ReadText(scratch / (name + "_dom.html"));
   std::smatch match;
-  if (std::regex_search(dom, match, std::regex(R"(<pre id="selftest-result"[^>]*>([^<]*)</pre>)"))) {
+  if (std::regex_search(dom, match,
+                        std::regex(R"(<pre id="selftest-result"[^>]*>([^<]*)</pre>)"))) {
     return match[1];
   }
   return "no self-test result in the DOM: " + dom.substr(0, 400);

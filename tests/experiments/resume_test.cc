@@ -31,8 +31,8 @@ using testing::WriteConfig;
 constexpr int kRuns = 40;  // x 2 planners: long enough to be killed half-way
 
 std::string Config() {
-  return "name: resume\nseed: 11\nruns: " + std::to_string(kRuns) + "\nwrite_traces: true\nscenarios: [" +
-         ShippedScenario(2) +
+  return "name: resume\nseed: 11\nruns: " + std::to_string(kRuns) +
+         "\nwrite_traces: true\nscenarios: [" + ShippedScenario(2) +
          "]\nplanners:\n  - {name: human, type: human}\n  - {name: idm_mobil, type: idm_mobil, "
          "control_period_s: 0.04}\n";
 }
@@ -76,7 +76,8 @@ TEST(ResumeTest, KilledThenResumedEqualsUninterrupted) {
       << "run_experiment ended before it could be killed";
   rows_at_kill = static_cast<long>(ReadRunsCsvTolerant(killed / "runs.csv").rows.size());
   ASSERT_LT(rows_at_kill, 2 * kRuns) << "killed too late to test resuming";
-  EXPECT_EQ(YAML::LoadFile((killed / "manifest.yaml").string())["status"].as<std::string>(), "running");
+  EXPECT_EQ(YAML::LoadFile((killed / "manifest.yaml").string())["status"].as<std::string>(),
+            "running");
 
   // Resume, and an uninterrupted run to compare with.
   ASSERT_EQ(Shell(tool.string() + " " + config.string() + " --out " + killed.string() +
@@ -113,19 +114,22 @@ TEST(ResumeTest, KilledThenResumedEqualsUninterrupted) {
     WriteRunsCsv(shorter, killed / "runs.csv");
     std::ofstream(killed / "runs.csv", std::ios::app) << "idm_mobil,idm_mobil,idm_mobil,scen";
   }
-  ASSERT_EQ(Shell(tool.string() + " " + config.string() + " --out " + killed.string() + " --resume --quiet",
+  ASSERT_EQ(Shell(tool.string() + " " + config.string() + " --out " + killed.string() +
+                      " --resume --quiet",
                   dir / "resume2.log"),
             0)
       << ReadText(dir / "resume2.log");
   EXPECT_EQ(WithoutTimingColumns(ReadRunsCsv(killed / "runs.csv")), WithoutTimingColumns(full));
-  EXPECT_EQ(YAML::LoadFile((killed / "manifest.yaml").string())["sessions"][2]["runs_done"].as<int>(), 1);
+  EXPECT_EQ(
+      YAML::LoadFile((killed / "manifest.yaml").string())["sessions"][2]["runs_done"].as<int>(), 1);
 
   // Another seed is another config hash: refused.
   EXPECT_EQ(Shell(tool.string() + " " + config.string() + " --out " + killed.string() +
                       " --resume --seed 12 --quiet",
                   dir / "refused.log"),
             1);
-  EXPECT_NE(ReadText(dir / "refused.log").find("config hash"), std::string::npos) << ReadText(dir / "refused.log");
+  EXPECT_NE(ReadText(dir / "refused.log").find("config hash"), std::string::npos)
+      << ReadText(dir / "refused.log");
 }
 
 }  // namespace

@@ -47,8 +47,8 @@ TEST(ExperimentConfigTest, UnknownKeyNamesFileLineAndKey) {
 
 TEST(ExperimentConfigTest, UnknownPlannerTypeListsValidOnes) {
   const auto dir = TempDir("unknown_type");
-  const auto file = WriteConfig(
-      dir, "name: x\nscenarios: [" + ShippedScenario(1) + "]\nplanners:\n  - {name: a, type: idm_mobli}\n");
+  const auto file = WriteConfig(dir, "name: x\nscenarios: [" + ShippedScenario(1) +
+                                         "]\nplanners:\n  - {name: a, type: idm_mobli}\n");
   try {
     LoadExperimentConfig(file);
     FAIL() << "expected an error";
@@ -70,7 +70,8 @@ TEST(ExperimentConfigTest, BadPlannerParamIsAnError) {
 TEST(ExperimentConfigTest, MissingScenarioFileIsAnError) {
   const auto dir = TempDir("missing_scenario");
   const auto file = WriteConfig(
-      dir, "name: x\nscenarios: [does_not_exist.yaml]\nplanners:\n  - {name: human, type: human}\n");
+      dir,
+      "name: x\nscenarios: [does_not_exist.yaml]\nplanners:\n  - {name: human, type: human}\n");
   try {
     LoadExperimentConfig(file);
     FAIL() << "expected an error";

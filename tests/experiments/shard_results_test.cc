@@ -53,7 +53,8 @@ TEST(ShardMergeTest, MergedShardsEqualAnUnshardedRun) {
   EXPECT_EQ(ReadRunsCsv(shards[0] / "runs.csv").rows.size(), 3u);
   EXPECT_EQ(ReadRunsCsv(shards[3] / "runs.csv").rows.size(), 2u);
 
-  const MergeReport report = MergeResults(dir / "merged", {shards[2], shards[0], shards[3], shards[1]});
+  const MergeReport report =
+      MergeResults(dir / "merged", {shards[2], shards[0], shards[3], shards[1]});
   EXPECT_TRUE(report.complete);
   EXPECT_EQ(report.runs, 9);
   EXPECT_EQ(report.shard_count, 4);
@@ -67,7 +68,8 @@ TEST(ShardMergeTest, MergedShardsEqualAnUnshardedRun) {
   // Traces of every run, and the per-scenario files, are there.
   for (const char* file : {"lanes.csv", "others.csv", "recorded_ego.csv", "human_run002.csv",
                            "idm_mobil_keep_min_gap_m=0.1__run001.csv"}) {
-    EXPECT_TRUE(std::filesystem::exists(dir / "merged" / "traces" / "scenario1_early_merge" / file)) << file;
+    EXPECT_TRUE(std::filesystem::exists(dir / "merged" / "traces" / "scenario1_early_merge" / file))
+        << file;
   }
   const YAML::Node manifest = YAML::LoadFile((dir / "merged" / "manifest.yaml").string());
   EXPECT_EQ(manifest["shards"].size(), 4u);

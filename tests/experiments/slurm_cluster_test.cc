@@ -27,9 +27,10 @@ TEST(SlurmClusterTest, ShardedSweepOnALocalClusterEqualsALocalRun) {
     ASSERT_TRUE(std::filesystem::exists(tools / tool)) << tools / tool << " (build it first)";
   }
   const auto dir = TempDir("slurm");
-  const int status = Shell("bash '" + (kSource / "tests/experiments/slurm_cluster_test.sh").string() +
-                               "' '" + tools.string() + "' '" + dir.string() + "'",
-                           dir / "cluster.log");
+  const int status =
+      Shell("bash '" + (kSource / "tests/experiments/slurm_cluster_test.sh").string() + "' '" +
+                tools.string() + "' '" + dir.string() + "'",
+            dir / "cluster.log");
   const std::string log = ReadText(dir / "cluster.log");
   if (status == 77) GTEST_SKIP() << log;
   ASSERT_EQ(status, 0) << log;
@@ -44,8 +45,10 @@ TEST(SlurmClusterTest, ShardedSweepOnALocalClusterEqualsALocalRun) {
   EXPECT_TRUE(manifest["complete"].as<bool>());
   for (int k = 1; k <= 3; ++k) {
     // Each shard ran as its own task of the job array.
-    const std::string shard_log = ReadText(dir / "slurm_out" / "slurm" / "logs" / ("shard_" + std::to_string(k) + ".log"));
-    EXPECT_NE(shard_log.find("array task " + std::to_string(k) + " of 3"), std::string::npos) << shard_log;
+    const std::string shard_log =
+        ReadText(dir / "slurm_out" / "slurm" / "logs" / ("shard_" + std::to_string(k) + ".log"));
+    EXPECT_NE(shard_log.find("array task " + std::to_string(k) + " of 3"), std::string::npos)
+        << shard_log;
   }
   for (const char* file : {"summary.md", "summary.tex", "compare.md"}) {
     EXPECT_TRUE(std::filesystem::exists(dir / "slurm_out" / file)) << file;

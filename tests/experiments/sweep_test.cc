@@ -66,8 +66,9 @@ TEST(SweepTest, OneAtATimeNamesOrderAndEffectiveValues) {
   EXPECT_DOUBLE_EQ(v[5].control_period, 0.5);  // replaces the entry's own 0.2
   EXPECT_DOUBLE_EQ(v[5].budget_ms, 500.0);
   EXPECT_NEAR(v[6].simulation.limits.dtheta_max, 3.0 * yaml::kRadiansPerDegree, 1e-15);
-  EXPECT_EQ(v[6].assignments,
-            (std::vector<std::pair<std::string, std::string>>{{"vehicle_limits.dtheta_max_deg", "3"}}));
+  EXPECT_EQ(
+      v[6].assignments,
+      (std::vector<std::pair<std::string, std::string>>{{"vehicle_limits.dtheta_max_deg", "3"}}));
 
   // End to end: rows per variant, the variant column, the swept period in effect, seeds paired.
   RunnerOptions options;
@@ -98,7 +99,8 @@ TEST(SweepTest, OneAtATimeNamesOrderAndEffectiveValues) {
   EXPECT_EQ(variants[3]["name"].as<std::string>(), "idm_mobil[keep_min_gap_m=0.5]");
   EXPECT_DOUBLE_EQ(variants[3]["params"]["keep_min_gap_m"].as<double>(), 0.5);
   EXPECT_EQ(variants[3]["swept"]["keep_min_gap_m"].as<std::string>(), "0.5");
-  EXPECT_DOUBLE_EQ(variants[4]["settings"]["observation_noise"]["position_variance"].as<double>(), 0.25);
+  EXPECT_DOUBLE_EQ(variants[4]["settings"]["observation_noise"]["position_variance"].as<double>(),
+                   0.25);
 }
 
 TEST(SweepTest, GridIsTheCartesianProductWithQuotedNamesInRunsCsv) {
@@ -176,14 +178,17 @@ TEST(SweepTest, MisconfiguredParametersAreErrors) {
       {"{param: keep_min_gap_m, values: [1]}", "'planner'"},
       {"{planner: idm, param: keep_min_gap_m, values: [1]}", "idm_mobil"},
       {"{planner: human, param: x, values: [1]}", "human"},
-      {"{planner: idm_mobil, param: keep_min_gap_m, setting: budget_ms, values: [1]}", "exactly one"},
+      {"{planner: idm_mobil, param: keep_min_gap_m, setting: budget_ms, values: [1]}",
+       "exactly one"},
       {"{setting: budget_ms, values: []}", "non-empty"},
       {"{setting: budget_ms, values: [-5]}", "positive"},
       {"{setting: observation_noise.heading_variance, values: [x]}", "non-negative"},
-      {"{planner: idm_mobil, param: keep_min_gap_m, values: [0.2, 2e-1]}", "distinct variant names"},
+      {"{planner: idm_mobil, param: keep_min_gap_m, values: [0.2, 2e-1]}",
+       "distinct variant names"},
   };
   for (const Case& c : cases) {
-    const auto file = WriteConfig(dir, Base() + "sweep:\n  parameters:\n    - " + c.parameter + "\n");
+    const auto file =
+        WriteConfig(dir, Base() + "sweep:\n  parameters:\n    - " + c.parameter + "\n");
     try {
       LoadExperimentConfig(file);
       ADD_FAILURE() << "expected an error for " << c.parameter;

@@ -50,8 +50,8 @@ const std::map<std::string, Scenario>& Scenarios() {
 }
 
 // One run: a successful merge unless `values` says otherwise.
-std::map<std::string, std::string> Run(const std::string& variant, const std::string& scenario, int run,
-                                       std::map<std::string, std::string> values = {}) {
+std::map<std::string, std::string> Run(const std::string& variant, const std::string& scenario,
+                                       int run, std::map<std::string, std::string> values = {}) {
   std::map<std::string, std::string> row = {
       {"planner", variant}, {"variant", variant}, {"type", "t"}, {"scenario", scenario},
       {"tier", Scenarios().at(scenario).tier}, {"regime", Scenarios().at(scenario).regime},
@@ -83,26 +83,49 @@ RunsTable Runs(const std::vector<std::string>& header = RunsCsvHeader()) {
   const std::vector<std::map<std::string, std::string>> rows = {
       Run("a", "s1", 0, {{"merge_time_s", "3"}, {"min_ttc_s", "inf"}}),
       Run("a", "s1", 1, {{"merge_time_s", "5"}, {"min_ttc_s", "2"}, {"comfortable", "0"}}),
-      Run("b", "s1", 0), Run("b", "s1", 1),
-      Run("a", "s2", 0, With({{"outcome", "collision"}, {"collision", "1"}, {"at_fault_collision", "1"},
-                              {"collision_kind", "ego_front"}, {"collision_t_s", "4.5"},
-                              {"duration_s", "4.5"}, {"min_ttc_s", "0"}})),
+      Run("b", "s1", 0),
+      Run("b", "s1", 1),
+      Run("a", "s2", 0,
+          With({{"outcome", "collision"},
+                {"collision", "1"},
+                {"at_fault_collision", "1"},
+                {"collision_kind", "ego_front"},
+                {"collision_t_s", "4.5"},
+                {"duration_s", "4.5"},
+                {"min_ttc_s", "0"}})),
       Run("a", "s2", 1, With({{"outcome", "not_merged"}, {"min_ttc_s", "3"}})),
-      Run("a", "s2", 2, With({{"outcome", "collision"}, {"collision", "1"}, {"at_fault_collision", "1"},
-                              {"collision_kind", "ego_front"}, {"collision_t_s", "2.25"},
-                              {"duration_s", "2.25"}, {"min_ttc_s", "0.5"}})),
+      Run("a", "s2", 2,
+          With({{"outcome", "collision"},
+                {"collision", "1"},
+                {"at_fault_collision", "1"},
+                {"collision_kind", "ego_front"},
+                {"collision_t_s", "2.25"},
+                {"duration_s", "2.25"},
+                {"min_ttc_s", "0.5"}})),
       Run("b", "s2", 0),
-      Run("b", "s2", 1, With({{"outcome", "collision"}, {"collision", "1"},
-                              {"collision_kind", "rear_end_by_other"}, {"collision_t_s", "2"},
-                              {"duration_s", "2"}, {"min_ttc_s", "0.2"}})),
+      Run("b", "s2", 1,
+          With({{"outcome", "collision"},
+                {"collision", "1"},
+                {"collision_kind", "rear_end_by_other"},
+                {"collision_t_s", "2"},
+                {"duration_s", "2"},
+                {"min_ttc_s", "0.2"}})),
       Run("a", "s3", 0, {{"merge_time_s", "6"}, {"min_ttc_s", "1"}}),
-      Run("a", "s3", 1, With({{"outcome", "planner_hang"}, {"planner_error", "1"}, {"min_ttc_s", "nan"},
-                              {"duration_s", "nan"}})),
-      Run("b", "s3", 0), Run("b", "s3", 1),
-      Run("a", "s4", 0, With({{"outcome", "off_road"}, {"off_road", "1"}, {"duration_s", "3.2"},
-                              {"min_ttc_s", "4"}})),
+      Run("a", "s3", 1,
+          With({{"outcome", "planner_hang"},
+                {"planner_error", "1"},
+                {"min_ttc_s", "nan"},
+                {"duration_s", "nan"}})),
+      Run("b", "s3", 0),
+      Run("b", "s3", 1),
+      Run("a", "s4", 0,
+          With({{"outcome", "off_road"},
+                {"off_road", "1"},
+                {"duration_s", "3.2"},
+                {"min_ttc_s", "4"}})),
       Run("a", "s4", 1, {{"success", "0"}, {"merge_time_s", "7"}, {"remaining_lane_m", "-3"}}),
-      Run("b", "s4", 0), Run("b", "s4", 1),
+      Run("b", "s4", 0),
+      Run("b", "s4", 1),
       Run("b", "s5", 0),
       Run("b", "s6", 0),
   };
@@ -242,10 +265,12 @@ TEST(TablesByGroupTest, WritesByTierAndByRegimeFiles) {
   EXPECT_EQ(csv.Text(6, "tier"), "");  // s4 has no tier
 
   const std::string md = ReadText(dir / "summary_by_tier.md");
-  EXPECT_THAT(md, HasSubstr("| tier | planner | period [s] | scenarios | runs | success | at fault | "
-                            "not merged | off road | timeout | merge time [s] | min TTC [s] | "
-                            "comfortable |"));
-  EXPECT_THAT(md, HasSubstr("| hard | a | 0.50 | 2 | 5 | 20% [4, 62] | 40% [12, 77] | 20% [4, 62] |"));
+  EXPECT_THAT(md,
+              HasSubstr("| tier | planner | period [s] | scenarios | runs | success | at fault | "
+                        "not merged | off road | timeout | merge time [s] | min TTC [s] | "
+                        "comfortable |"));
+  EXPECT_THAT(md,
+              HasSubstr("| hard | a | 0.50 | 2 | 5 | 20% [4, 62] | 40% [12, 77] | 20% [4, 62] |"));
   EXPECT_THAT(md, HasSubstr("| (none) | a | 0.50 | 1 | 2 |"));
   EXPECT_LT(md.find("| easy |"), md.find("| hard |"));
   EXPECT_LT(md.find("| hard |"), md.find("| beyond |"));
@@ -256,7 +281,8 @@ TEST(TablesByGroupTest, WritesByTierAndByRegimeFiles) {
   EXPECT_THAT(tex, HasSubstr("\\bottomrule"));
   // The per-scenario summary is unchanged by the labels.
   EXPECT_THAT(ReadText(dir / "summary.csv"), Not(HasSubstr("timeout_rate")));
-  EXPECT_THAT(ReadText(dir / "summary.md"), HasSubstr("| scenario | planner | period [s] | runs |"));
+  EXPECT_THAT(ReadText(dir / "summary.md"),
+              HasSubstr("| scenario | planner | period [s] | runs |"));
 }
 
 TEST(TablesByGroupTest, FailureTaxonomyCountsKindsWithTheFirstRunAsExample) {
@@ -330,7 +356,8 @@ TEST(TablesByGroupTest, NoLabelsNoGroupedTablesAndOldRunsCsvStillReads) {
   // A runs.csv written before the label columns existed: the same tables but for the grouped.
   std::vector<std::string> old_header;
   for (const std::string& column : RunsCsvHeader()) {
-    if (column != "location" && column != "regime" && column != "tier") old_header.push_back(column);
+    if (column != "location" && column != "regime" && column != "tier")
+      old_header.push_back(column);
   }
   const fs::path old_dir = dir / "old";
   fs::create_directories(old_dir);
@@ -338,7 +365,8 @@ TEST(TablesByGroupTest, NoLabelsNoGroupedTablesAndOldRunsCsvStillReads) {
   MakeTables(old_dir);
   EXPECT_FALSE(fs::exists(old_dir / "summary_by_tier.csv"));
   EXPECT_FALSE(fs::exists(old_dir / "summary_by_regime.csv"));
-  for (const char* file : {"summary.csv", "summary.md", "compare.csv", "failures.csv", "failures.md"}) {
+  for (const char* file :
+       {"summary.csv", "summary.md", "compare.csv", "failures.csv", "failures.md"}) {
     EXPECT_EQ(ReadText(old_dir / file), ReadText(dir / file)) << file;
   }
 }

@@ -90,10 +90,12 @@ double NormalApproximationP(const std::vector<double>& d) {
   std::sort(sorted.begin(), sorted.end());
   double w = 0.0;
   for (const double x : d) {
-    if (x > 0) w += 1 + (std::lower_bound(sorted.begin(), sorted.end(), std::fabs(x)) - sorted.begin());
+    if (x > 0)
+      w += 1 + (std::lower_bound(sorted.begin(), sorted.end(), std::fabs(x)) - sorted.begin());
   }
   const double n = d.size();
-  const double z = (std::fabs(w - n * (n + 1) / 4) - 0.5) / std::sqrt(n * (n + 1) * (2 * n + 1) / 24);
+  const double z =
+      (std::fabs(w - n * (n + 1) / 4) - 0.5) / std::sqrt(n * (n + 1) * (2 * n + 1) / 24);
   return std::erfc(z / std::sqrt(2.0));
 }
 
@@ -113,7 +115,8 @@ TEST(InferenceTest, WilcoxonExactAndNormalApproximationAgreeAroundFifty) {
   // 60 positive differences 1..60: z = (1830 - 915 - 0.5) / sqrt(18452.5) = 6.732.
   std::vector<double> up;
   for (int i = 1; i <= 60; ++i) up.push_back(i);
-  EXPECT_NEAR(WilcoxonSignedRankP(up), std::erfc(914.5 / std::sqrt(18452.5) / std::sqrt(2.0)), 1e-15);
+  EXPECT_NEAR(WilcoxonSignedRankP(up), std::erfc(914.5 / std::sqrt(18452.5) / std::sqrt(2.0)),
+              1e-15);
 }
 
 // A runs table with the full header; rows set only the columns given.
@@ -132,11 +135,18 @@ RunsTable HandMade(const std::vector<std::map<std::string, std::string>>& rows) 
   return table;
 }
 
-std::map<std::string, std::string> Row(const std::string& variant, int run, const std::string& success,
-                                       const std::string& merge_time, const std::string& ttc) {
-  return {{"planner", variant.substr(0, variant.find('['))}, {"variant", variant}, {"type", "t"},
-          {"scenario", "s1"}, {"run", std::to_string(run)}, {"success", success},
-          {"merge_time_s", merge_time}, {"min_ttc_s", ttc}, {"outcome", success == "1" ? "merged" : "collision"}};
+std::map<std::string, std::string> Row(const std::string& variant, int run,
+                                       const std::string& success, const std::string& merge_time,
+                                       const std::string& ttc) {
+  return {{"planner", variant.substr(0, variant.find('['))},
+          {"variant", variant},
+          {"type", "t"},
+          {"scenario", "s1"},
+          {"run", std::to_string(run)},
+          {"success", success},
+          {"merge_time_s", merge_time},
+          {"min_ttc_s", ttc},
+          {"outcome", success == "1" ? "merged" : "collision"}};
 }
 
 TEST(TablesTest, SummaryRatesMeansCensoringAndBold) {
@@ -210,7 +220,8 @@ TEST(TablesTest, MakeTablesFromRunsCsvAloneGivesTheRunnersTables) {
   std::filesystem::copy_file(dir / "run" / "runs.csv", dir / "copy" / "runs.csv");
   std::filesystem::copy_file(dir / "run" / "manifest.yaml", dir / "copy" / "manifest.yaml");
   EXPECT_EQ(MakeTables(dir / "copy"), "idm_mobil");
-  for (const char* file : {"summary.csv", "summary.md", "summary.tex", "compare.csv", "compare.md", "compare.tex"}) {
+  for (const char* file :
+       {"summary.csv", "summary.md", "summary.tex", "compare.csv", "compare.md", "compare.tex"}) {
     EXPECT_EQ(ReadText(dir / "run" / file), ReadText(dir / "copy" / file)) << file;
   }
   const std::string tex = ReadText(dir / "run" / "summary.tex");
@@ -220,10 +231,12 @@ TEST(TablesTest, MakeTablesFromRunsCsvAloneGivesTheRunnersTables) {
   EXPECT_NE(tex.find("$\\pm$"), std::string::npos);
   const std::string compare = ReadText(dir / "run" / "compare.md");
   EXPECT_NE(compare.find("with idm_mobil"), std::string::npos) << compare;
-  EXPECT_NE(compare.find("| scenario1_early_merge | human | merge_time_s | 3 |"), std::string::npos) << compare;
+  EXPECT_NE(compare.find("| scenario1_early_merge | human | merge_time_s | 3 |"), std::string::npos)
+      << compare;
   // Another reference on the command line.
   EXPECT_EQ(MakeTables(dir / "copy", "human"), "human");
-  EXPECT_NE(ReadText(dir / "copy" / "compare.md").find("| idm_mobil | merge_time_s |"), std::string::npos);
+  EXPECT_NE(ReadText(dir / "copy" / "compare.md").find("| idm_mobil | merge_time_s |"),
+            std::string::npos);
 }
 
 TEST(RunsTableTest, CsvQuotingRoundTripsAndTornRecordsAreDropped) {

@@ -174,7 +174,8 @@ TEST(ProjectionGuardTest, RoadProjectionFarAndNonFinite) {
   for (const double distance : {1e3, 1e4, 1e9, 1e300}) {
     for (int k = 0; k < 16; ++k) {
       const double angle = 2.0 * kPi * k / 16;
-      const Vec2 xy = road.lane(0).Position(100.0) + distance * Vec2(std::cos(angle), std::sin(angle));
+      const Vec2 xy =
+          road.lane(0).Position(100.0) + distance * Vec2(std::cos(angle), std::sin(angle));
       int lane = -1;
       const LanePoint point = road.ProjectToNearestLane(xy, &lane);
       ASSERT_TRUE(lane == 0 || lane == 1) << distance << " " << k;

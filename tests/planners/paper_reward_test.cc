@@ -37,7 +37,8 @@ TEST(PaperStepReward, EveryTermAsThePaperWritesIt) {
   const double expected = -w.R_vel * dv - w.R_center * start.d * start.d - w.R_cst -
                           w.R_end * (start.v / (length - start.p) + start.p / length) -
                           w.R_dist * d_des * d_des;
-  EXPECT_NEAR(PaperStepReward(road, target, start, {}, false, w), expected, 1e-6 * std::abs(expected));
+  EXPECT_NEAR(PaperStepReward(road, target, start, {}, false, w), expected,
+              1e-6 * std::abs(expected));
   // Past the lane's end t_left is floored.
   EgoState past = start;
   past.p = length;

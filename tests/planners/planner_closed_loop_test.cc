@@ -1,7 +1,8 @@
 // Closed-loop conformance cases (issue 16) for every entry of RegisteredPlanners() but python
 // (see DecisionMakingPlanners), with default params at the paper's 1 s control period, on the
-// hand-made on-ramp (tests/common/on_ramp.h): the ego follows the paper's Frenet model holding each control, other vehicles drive at constant
-// speed (they neither yield nor brake), collisions and road bounds are checked at 25 Hz.
+// hand-made on-ramp (tests/common/on_ramp.h): the ego follows the paper's Frenet model holding each
+// control, other vehicles drive at constant speed (they neither yield nor brake), collisions and
+// road bounds are checked at 25 Hz.
 //  - DensePlatoon: a platoon at 23 m/s in the target lane with bumper gaps of 20-35 m (the dense
 //    entry of issue 16, where the old idm_mobil merged in 0 of 10 runs); the ego enters at
 //    20 m/s. Every planner must merge, without a collision and without leaving the road. Known

@@ -156,8 +156,8 @@ TEST(Lanelet2MapTest, OrientsInvertedBounds) {
   const auto forward = [](double y) { return OsmFixture::Straight(0, 100, y); };
   const auto backward = [](double y) { return OsmFixture::Straight(100, 0, y); };
   // Left bound stored against the driving direction (+x).
-  const std::int64_t inverted_left =
-      osm.Lanelet(osm.Way(backward(3.75), "road_border"), osm.Way(forward(0), "line_thin", "solid"));
+  const std::int64_t inverted_left = osm.Lanelet(osm.Way(backward(3.75), "road_border"),
+                                                 osm.Way(forward(0), "line_thin", "solid"));
   // Right bound stored against the driving direction.
   const std::int64_t inverted_right = osm.Lanelet(osm.Way(forward(13.75), "road_border"),
                                                   osm.Way(backward(10), "line_thin", "solid"));

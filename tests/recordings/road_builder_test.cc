@@ -134,7 +134,9 @@ TEST_P(TwoLaneRoadTest, LanesNeighboursAndChangeRules) {
 }
 
 INSTANTIATE_TEST_SUITE_P(StoredDirections, TwoLaneRoadTest, ::testing::Bool(),
-                         [](const auto& info) { return info.param ? "SomeWaysInverted" : "AllForward"; });
+                         [](const auto& info) {
+                           return info.param ? "SomeWaysInverted" : "AllForward";
+                         });
 
 // Main carriageway as above (all dashed) plus an on-ramp joining at x = 100: ramp lanelet 7,
 // acceleration lanelet 8 on [100, 200] and taper lanelet 9 on [200, 300] (parallel to 250, then
@@ -228,7 +230,8 @@ TEST(RoadBuilderTest, SplitAndMergePointsEndLanes) {
   const std::int64_t d = osm.Lanelet(osm.Line(0, 100, y + kLaneWidth, "line_thin", "solid"),
                                      osm.Line(0, 100, y, "line_thin", "solid"));
   const std::vector<Vec2> join_left = {{0, y - 12}, {50, y - 1}, {100, y + kLaneWidth}};
-  const std::vector<Vec2> join_right = {{0, y - 12 - kLaneWidth}, {50, y - 1 - kLaneWidth}, {100, y}};
+  const std::vector<Vec2> join_right = {
+      {0, y - 12 - kLaneWidth}, {50, y - 1 - kLaneWidth}, {100, y}};
   const std::int64_t e =
       osm.Lanelet(osm.Way(join_left, "road_border"), osm.Way(join_right, "road_border"));
   const std::int64_t f = osm.Lanelet(osm.Line(100, 200, y + kLaneWidth, "line_thin", "solid"),
@@ -465,8 +468,9 @@ TEST(RealExidMapTest, LoadsWithEveryKnownTag) {
       "line_thin", "dashed");
   const std::int64_t taper = osm.Lanelet(
       taper_left,
-      osm.WayOfNodes({osm.NodeAt({300.0, -3.0}), osm.NodeAt({330.0, -1.5}), osm.NodeAt({360.0, 0.0})},
-                     "road_border"),
+      osm.WayOfNodes(
+          {osm.NodeAt({300.0, -3.0}), osm.NodeAt({330.0, -1.5}), osm.NodeAt({360.0, 0.0})},
+          "road_border"),
       tags("none", "yes", "no", "no"));
   // An exit ramp beside the main road downstream and an interchange connector beside the entry.
   const std::int64_t exit = osm.Lanelet(osm.Line(450, 650, -2.0, "road_border"),

@@ -89,7 +89,7 @@ void CheckExistence(const Case& c) {
       << c.file << (c.missing ? " must not exist" : " is missing from the corpus");
 }
 
-// ---- Maps ----------------------------------------------------------------------------------------
+// ---- Maps ---------------------------------------------------------------------------------------
 
 TEST(BadInputTest, ValidMapLoads) {
   for (const std::string& file : Valid("maps")) {
@@ -109,7 +109,7 @@ TEST(BadInputTest, EveryBadMapIsOneClearError) {
   }
 }
 
-// ---- Recordings ----------------------------------------------------------------------------------
+// ---- Recordings ---------------------------------------------------------------------------------
 
 RecordingFiles SmallRecording() {
   return RecordingFilesIn(kCorpus / Valid("recordings").front(), 1);
@@ -142,7 +142,7 @@ TEST(BadInputTest, EveryBadRecordingFileIsOneClearError) {
   }
 }
 
-// ---- Scenarios -----------------------------------------------------------------------------------
+// ---- Scenarios ----------------------------------------------------------------------------------
 
 TEST(BadInputTest, ValidScenarioLoadsAndReplays) {
   for (const std::string& file : Valid("scenarios")) {
@@ -195,7 +195,7 @@ TEST(BadInputTest, EveryBadScenarioIsOneClearError) {
   }
 }
 
-// ---- The index covers the corpus -----------------------------------------------------------------
+// ---- The index covers the corpus ----------------------------------------------------------------
 
 TEST(BadInputTest, EveryCorpusFileIsIndexed) {
   std::set<std::string> indexed;

@@ -379,12 +379,14 @@ TEST(SyntheticDataset, ScenarioEgoTracksStartOnTheAccelerationLane) {
     const MapLanelet& lanelet = map.lanelet(row->lanelet_id[0]);
     EXPECT_EQ(TagOr(lanelet.tags, "onramp"), "yes") << yaml;
     // At the start of the acceleration lane: within its first 10 m.
-    const SynthLanelet& first_accel = Location().LaneletAtStation(Corridor::kMerge, p.accel_start + 1);
+    const SynthLanelet& first_accel =
+        Location().LaneletAtStation(Corridor::kMerge, p.accel_start + 1);
     EXPECT_EQ(row->lanelet_id[0], first_accel.id) << yaml;
     EXPECT_LT(row->lon_lanelet_pos[0], 10.0) << yaml;
     // The target lanelet is on the right main lane beside it.
     const Road road = BuildRoad(map);
-    const std::int64_t beside = Location().LaneletAtStation(Corridor::kRightMain, p.accel_start + 1).id;
+    const std::int64_t beside =
+        Location().LaneletAtStation(Corridor::kRightMain, p.accel_start + 1).id;
     EXPECT_EQ(map.lanelet(beside).right_way, first_accel.left_way);
     EXPECT_EQ(road.LaneOfLanelet(scenario.target_lanelet_id), road.LaneOfLanelet(beside));
   }

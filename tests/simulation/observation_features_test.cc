@@ -93,7 +93,8 @@ TEST(ObservationFeatures, MissingVehiclesAndPointsPastTheLaneEndAreZero) {
   settings.lane_sample_spacing = 5.0;
   const ObservationFeatures f = EncodeObservation(observation, settings);
   for (std::size_t row = present; row < present + 2; ++row) {
-    for (int c = 0; c < kVehicleFeatures; ++c) EXPECT_EQ(f.vehicles[row * kVehicleFeatures + c], 0.0);
+    for (int c = 0; c < kVehicleFeatures; ++c)
+      EXPECT_EQ(f.vehicles[row * kVehicleFeatures + c], 0.0);
   }
   const Lane& lane = scenario->road().lane(observation.ego.state.lane);
   const int last_valid = static_cast<int>((lane.length() - observation.ego.state.p) / 5.0);

@@ -679,7 +679,8 @@ class Solver {
   void ReserveAhead() {
     const auto ahead = [](std::size_t peak) { return peak + peak / 4; };
     const auto reserve = [&](auto& pool, std::size_t want, const auto& prototype) {
-      if (pool.size() < want) pool.EnsureFree(want - static_cast<std::size_t>(pool.live()), prototype);
+      if (pool.size() < want)
+        pool.EnsureFree(want - static_cast<std::size_t>(pool.live()), prototype);
     };
     reserve(states_, ahead(peak_states_), prototype_state_);
     reserve(beliefs_, ahead(peak_beliefs_), BeliefNode{});

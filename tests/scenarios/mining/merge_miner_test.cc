@@ -142,8 +142,8 @@ Location MakeLocation(OsmFixture* osm) {
   auto onramp = OsmFixture::HighwayTags();
   onramp["onramp"] = "yes";
   onramp["interchange"] = "no";
-  osm->Lanelet(osm->Way(rising(-10.25, 0), "road_border"), osm->Way(rising(-14, -kW), "road_border"),
-               onramp);
+  osm->Lanelet(osm->Way(rising(-10.25, 0), "road_border"),
+               osm->Way(rising(-14, -kW), "road_border"), onramp);
   auto offramp = OsmFixture::HighwayTags();
   offramp["offramp"] = "yes";
   out.exit_lanelet = osm->Lanelet(osm->Way(rising(-10.25, -20.25), "road_border"),
@@ -176,7 +176,9 @@ Vehicle RampVehicle(int id, double t0, double v, double lc_x, bool exit, double 
     if (t < t0 || t > t_end) return std::nullopt;
     const double x = 100 + v * (t - t0);
     double y = -12.125;
-    if (x >= 200) y = exit ? -12.125 - 10.0 * std::min(1.0, (x - 200) / 100) : -12.125 + 10.25 * std::min(1.0, (x - 200) / 100);
+    if (x >= 200)
+      y = exit ? -12.125 - 10.0 * std::min(1.0, (x - 200) / 100)
+               : -12.125 + 10.25 * std::min(1.0, (x - 200) / 100);
     if (exit && x > 300) return std::nullopt;
     if (!exit && x >= lc_x) y = -kW / 2 + kW * MinimumJerk((x - lc_x) / (4.0 * v));
     if (x > 895) return std::nullopt;
@@ -288,8 +290,10 @@ TEST(MergeMinerMixed, MergerExitCutOffAndCongestedMerger) {
   vehicles.push_back(RampVehicle(6, t_cross - (x_cross - 100.0) / v_jam, v_jam, x_cross - 12.0,
                                  false));
   int id = 10;
-  for (int j = 0; j <= 8; ++j) vehicles.push_back(MainVehicle(id++, x_cross + 11.4 + 11 * j, t_cross, v_jam));
-  for (int j = 0; j <= 40; ++j) vehicles.push_back(MainVehicle(id++, x_cross - 15.6 - 11 * j, t_cross, v_jam));
+  for (int j = 0; j <= 8; ++j)
+    vehicles.push_back(MainVehicle(id++, x_cross + 11.4 + 11 * j, t_cross, v_jam));
+  for (int j = 0; j <= 40; ++j)
+    vehicles.push_back(MainVehicle(id++, x_cross - 15.6 - 11 * j, t_cross, v_jam));
   const Recording recording = MakeRecording(vehicles, road, graph);
   const MinerMap miner_map(LoadedRoad{map, std::move(road)});
 

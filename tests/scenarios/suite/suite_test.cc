@@ -228,8 +228,8 @@ TEST(SuiteGenerationTest, MergersTakeTheFirstGapTheirRuleAccepts) {
         }
         const std::vector<synthetic::LoggedGap> gaps =
             synthetic::TargetLaneGaps(location, agents, record.uid, tr.frame, Corridor::kRightMain);
-        const auto alongside = std::find_if(gaps.begin(), gaps.end(),
-                                            [](const synthetic::LoggedGap& g) { return g.alongside; });
+        const auto alongside = std::find_if(
+            gaps.begin(), gaps.end(), [](const synthetic::LoggedGap& g) { return g.alongside; });
         ASSERT_NE(alongside, gaps.end());
         const IdmParams& follower =
             alongside->lag_uid >= 0 ? agents.at(alongside->lag_uid).drv.idm : m.drv.idm;
