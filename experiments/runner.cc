@@ -376,21 +376,14 @@ std::vector<RunKey> EnumerateRuns(const ExperimentConfig& config, int runs, std:
   return keys;
 }
 
-std::filesystem::path RunExperiment(const ExperimentConfig& config, const RunnerOptions& options) {
-  const int runs = options.runs.value_or(config.runs);
-  const std::uint64_t seed = options.seed.value_or(config.seed);
-  if (runs < 1) throw std::runtime_error("--runs must be at least 1");
-  if (options.shard_count < 1 || options.shard_index < 0 ||
-      options.shard_index >= options.shard_count) {
-    throw std::runtime_error("invalid shard");
-  }
-  if (options.run_timeout_s && !(*options.run_timeout_s > 0)) {
-    throw std::runtime_error("--run-timeout must be positive");
-  }
-  const int hardware = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  const int jobs = options.jobs > 0 ? options.jobs : hardware;
+namespace {
 
-  // Selection: planner entries or variant names, scenario names.
+// ---- The steps of RunExperiment ----------------------------------------------------------------
+
+// The runs of this invocation: --planners (entries or variant names), --scenarios, the shard.
+// Throws for a name the config does not have.
+std::vector<const RunKey*> SelectRuns(const ExperimentConfig& config, const RunnerOptions& options,
+                                      const std::vector<RunKey>& all_runs) {
   std::set<std::string> wanted_variants;
   for (const std::string& name : options.planners) {
     bool found = false;
@@ -419,23 +412,6 @@ std::filesystem::path RunExperiment(const ExperimentConfig& config, const Runner
     }
     wanted_scenarios.insert(name);
   }
-  {
-    std::map<std::string, std::string> stems;
-    for (const PlannerVariant& v : config.variants) {
-      const auto [it, inserted] = stems.emplace(TraceStem(v.name), v.name);
-      if (!inserted) {
-        throw std::runtime_error(
-            fmt::format("variants '{}' and '{}' have the same trace file name '{}'", it->second,
-                        v.name, it->first));
-      }
-    }
-  }
-
-  const std::vector<RunKey> all_runs = EnumerateRuns(config, runs, seed);
-  const std::string config_hash = ConfigHash(config, runs, seed);
-  std::map<std::string, const PlannerVariant*> variant_by_name;
-  for (const PlannerVariant& v : config.variants) variant_by_name[v.name] = &v;
-
   std::vector<const RunKey*> selected;
   for (const RunKey& key : all_runs) {
     if (!wanted_variants.empty() && !wanted_variants.count(key.variant)) continue;
@@ -443,57 +419,71 @@ std::filesystem::path RunExperiment(const ExperimentConfig& config, const Runner
     if (key.run_index % options.shard_count != options.shard_index) continue;
     selected.push_back(&key);
   }
+  return selected;
+}
 
-  const std::filesystem::path out_dir =
-      options.out_dir.empty() ? std::filesystem::path("results") / config.name : options.out_dir;
-  const std::filesystem::path runs_csv = out_dir / "runs.csv";
+// Two variants whose names give the same trace file name would overwrite each other's traces.
+void CheckTraceStems(const ExperimentConfig& config) {
+  std::map<std::string, std::string> stems;
+  for (const PlannerVariant& v : config.variants) {
+    const auto [it, inserted] = stems.emplace(TraceStem(v.name), v.name);
+    if (!inserted) {
+      throw std::runtime_error(
+          fmt::format("variants '{}' and '{}' have the same trace file name '{}'", it->second,
+                      v.name, it->first));
+    }
+  }
+}
 
-  // Resume: which runs are in runs.csv already (for this config hash)?
+// What --resume keeps of an earlier runs.csv: its rows, and their run indexes.
+struct ResumedRuns {
+  RunsTable table;
   std::set<long long> done;
-  RunsTable existing;
-  existing.header = RunsCsvHeader();
-  if (options.resume && std::filesystem::exists(runs_csv)) {
-    RunsTable table = ReadRunsCsvTolerant(runs_csv);
-    if (!table.header.empty() && table.header != existing.header) {
-      throw std::runtime_error(runs_csv.string() +
-                               ": its columns differ from this build's (written by another "
-                               "version?); cannot resume into it");
-    }
-    for (std::size_t r = 0; r < table.rows.size(); ++r) {
-      if (table.Text(r, "config_hash") != config_hash) {
-        throw std::runtime_error(fmt::format(
-            "{}: row {} was written for config hash {}, this config has {} (the config, runs or "
-            "seed changed); resume into a new --out folder",
-            runs_csv.string(), r + 2, table.Text(r, "config_hash"), config_hash));
-      }
-      const long long index = std::stoll(table.Text(r, "run_index"));
-      if (index < 0 || index >= static_cast<long long>(all_runs.size()) ||
-          all_runs[index].variant != table.Text(r, "variant") ||
-          all_runs[index].scenario != table.Text(r, "scenario") ||
-          std::to_string(all_runs[index].run) != table.Text(r, "run")) {
-        throw std::runtime_error(
-            fmt::format("{}: row {} (run_index {}) does not match the config's runs",
-                        runs_csv.string(), r + 2, index));
-      }
-      if (!done.insert(index).second) {
-        throw std::runtime_error(
-            fmt::format("{}: run_index {} appears twice", runs_csv.string(), index));
-      }
-    }
-    existing.rows = std::move(table.rows);
-  }
+};
 
-  std::vector<PlannedRun> todo;
-  for (const RunKey* key : selected) {
-    if (done.count(key->run_index)) continue;
-    PlannedRun planned;
-    planned.key = *key;
-    planned.variant = variant_by_name.at(key->variant);
-    todo.push_back(std::move(planned));
+// The rows of runs.csv written for this config hash (with --resume; else none). Throws if the
+// file belongs to another build, config, or does not match the config's runs.
+ResumedRuns ResumeFromRunsCsv(const std::filesystem::path& runs_csv, bool resume,
+                              const std::vector<RunKey>& all_runs, const std::string& config_hash) {
+  ResumedRuns resumed;
+  resumed.table.header = RunsCsvHeader();
+  if (!resume || !std::filesystem::exists(runs_csv)) return resumed;
+  RunsTable table = ReadRunsCsvTolerant(runs_csv);
+  if (!table.header.empty() && table.header != resumed.table.header) {
+    throw std::runtime_error(runs_csv.string() +
+                             ": its columns differ from this build's (written by another "
+                             "version?); cannot resume into it");
   }
+  for (std::size_t r = 0; r < table.rows.size(); ++r) {
+    if (table.Text(r, "config_hash") != config_hash) {
+      throw std::runtime_error(fmt::format(
+          "{}: row {} was written for config hash {}, this config has {} (the config, runs or "
+          "seed changed); resume into a new --out folder",
+          runs_csv.string(), r + 2, table.Text(r, "config_hash"), config_hash));
+    }
+    const long long index = std::stoll(table.Text(r, "run_index"));
+    if (index < 0 || index >= static_cast<long long>(all_runs.size()) ||
+        all_runs[index].variant != table.Text(r, "variant") ||
+        all_runs[index].scenario != table.Text(r, "scenario") ||
+        std::to_string(all_runs[index].run) != table.Text(r, "run")) {
+      throw std::runtime_error(
+          fmt::format("{}: row {} (run_index {}) does not match the config's runs",
+                      runs_csv.string(), r + 2, index));
+    }
+    if (!resumed.done.insert(index).second) {
+      throw std::runtime_error(
+          fmt::format("{}: run_index {} appears twice", runs_csv.string(), index));
+    }
+  }
+  resumed.table.rows = std::move(table.rows);
+  return resumed;
+}
 
-  // Load the scenarios that will run before anything is written: a bad scenario must not cost
-  // results.
+// The scenarios that will run, loaded (and checked) before anything is written: a bad scenario
+// must not cost results. Sets every planned run's scenario slot.
+std::vector<std::shared_ptr<const LoadedScenario>> LoadSelectedScenarios(
+    const ExperimentConfig& config, const std::vector<const RunKey*>& selected,
+    std::vector<PlannedRun>* todo) {
   std::vector<std::shared_ptr<const LoadedScenario>> scenarios;
   std::map<std::string, std::size_t> scenario_slot;
   {
@@ -508,26 +498,21 @@ std::filesystem::path RunExperiment(const ExperimentConfig& config, const Runner
       scenarios.push_back(LoadedScenario::Load(spec, &recordings));
     }
   }
-  for (PlannedRun& p : todo) p.scenario = scenario_slot.at(p.key.scenario);
+  for (PlannedRun& p : *todo) p.scenario = scenario_slot.at(p.key.scenario);
+  return scenarios;
+}
 
-  std::filesystem::create_directories(out_dir);
-  // Start runs.csv afresh, or rewrite the resumed rows (dropping a record cut short).
-  WriteRunsCsv(existing, runs_csv);
-  if (config.write_traces) {
-    for (const auto& scenario : scenarios) {
-      const std::filesystem::path dir = out_dir / "traces" / scenario->spec().name;
-      std::filesystem::create_directories(dir);
-      WriteScenarioTraces(*scenario, dir);
-    }
-  }
-
+// What the manifest records of this invocation.
+SessionInfo MakeSessionInfo(const RunnerOptions& options, int jobs,
+                            const std::vector<PlannedRun>& todo, std::size_t resumed_runs,
+                            const std::vector<std::shared_ptr<const LoadedScenario>>& scenarios) {
   SessionInfo session;
   session.jobs = jobs;
   session.isolate = options.isolate;
   session.shard_index = options.shard_index;
   session.shard_count = options.shard_count;
   session.runs_to_do = static_cast<int>(todo.size());
-  session.resumed_runs = static_cast<int>(done.size());
+  session.resumed_runs = static_cast<int>(resumed_runs);
   session.planners = options.planners;
   session.scenarios = options.scenarios;
   if (options.isolate) {
@@ -538,20 +523,23 @@ std::filesystem::path RunExperiment(const ExperimentConfig& config, const Runner
     }
     session.run_timeout_s = options.run_timeout_s.value_or(limit);
   }
-  // The manifest records the reference the tables use (make_tables reads it from there).
-  ExperimentConfig manifest_config = config;
-  if (!options.reference.empty()) manifest_config.reference = options.reference;
-  ManifestWriter manifest(out_dir / "manifest.yaml", manifest_config, seed, runs, config_hash,
-                          static_cast<long long>(all_runs.size()),
-                          static_cast<long long>(selected.size()), session, options.resume);
+  return session;
+}
 
-  RowAppender appender(runs_csv);
-  std::map<std::string, int> runs_per_planner;
-  for (const PlannedRun& p : todo) ++runs_per_planner[p.key.planner];
-  const int workers = std::max(1, std::min<int>(jobs, static_cast<int>(todo.size())));
-  ProgressReporter progress(runs_per_planner, static_cast<int>(done.size()), workers,
-                            options.progress);
+// Where the runs of ExecuteRuns report to: runs.csv, the manifest and the progress line.
+struct RunSinks {
+  RowAppender* appender;
+  ManifestWriter* manifest;
+  ProgressReporter* progress;
+};
 
+// Runs every planned run on `workers` threads (each run single-threaded; in a child process with
+// --isolate), appending each record to runs.csv as it finishes.
+void ExecuteRuns(const ExperimentConfig& config, const RunnerOptions& options,
+                 const std::vector<PlannedRun>& todo,
+                 const std::vector<std::shared_ptr<const LoadedScenario>>& scenarios,
+                 const std::string& config_hash, const std::filesystem::path& out_dir, int workers,
+                 const RunSinks& sinks) {
   std::mutex factory_mutex;
   auto run_one = [&](const PlannedRun& planned) {
     const LoadedScenario& scenario = *scenarios[planned.scenario];
@@ -584,32 +572,100 @@ std::filesystem::path RunExperiment(const ExperimentConfig& config, const Runner
     } else {
       record = ExecuteRun(planned, scenario, config_hash, traces, &factory_mutex);
     }
-    appender.Append(record);
-    manifest.RunDone(failed ? &failure : nullptr);
-    progress.RunDone(
+    sinks.appender->Append(record);
+    sinks.manifest->RunDone(failed ? &failure : nullptr);
+    sinks.progress->RunDone(
         planned.key.planner,
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
   };
 
   if (workers == 1) {
     for (const PlannedRun& planned : todo) run_one(planned);
-  } else {
-    // Lift TBB's default cap (the hardware threads) so that --jobs above the core count is
-    // honoured.
-    const tbb::global_control parallelism(tbb::global_control::max_allowed_parallelism,
-                                          static_cast<std::size_t>(workers));
-    tbb::task_arena arena(workers);
-    arena.execute([&] {
-      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, todo.size(), 1),
-                        [&](const tbb::blocked_range<std::size_t>& range) {
-                          for (std::size_t i = range.begin(); i != range.end(); ++i)
-                            run_one(todo[i]);
-                        });
-    });
+    return;
   }
+  // Lift TBB's default cap (the hardware threads) so that --jobs above the core count is
+  // honoured.
+  const tbb::global_control parallelism(tbb::global_control::max_allowed_parallelism,
+                                        static_cast<std::size_t>(workers));
+  tbb::task_arena arena(workers);
+  arena.execute([&] {
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, todo.size(), 1),
+                      [&](const tbb::blocked_range<std::size_t>& range) {
+                        for (std::size_t i = range.begin(); i != range.end(); ++i) run_one(todo[i]);
+                      });
+  });
+}
+
+}  // namespace
+
+std::filesystem::path RunExperiment(const ExperimentConfig& config, const RunnerOptions& options) {
+  // ---- Plan the runs.
+  const int runs = options.runs.value_or(config.runs);
+  const std::uint64_t seed = options.seed.value_or(config.seed);
+  if (runs < 1) throw std::runtime_error("--runs must be at least 1");
+  if (options.shard_count < 1 || options.shard_index < 0 ||
+      options.shard_index >= options.shard_count) {
+    throw std::runtime_error("invalid shard");
+  }
+  if (options.run_timeout_s && !(*options.run_timeout_s > 0)) {
+    throw std::runtime_error("--run-timeout must be positive");
+  }
+  const int hardware = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const int jobs = options.jobs > 0 ? options.jobs : hardware;
+  const std::vector<RunKey> all_runs = EnumerateRuns(config, runs, seed);
+  const std::vector<const RunKey*> selected = SelectRuns(config, options, all_runs);
+  CheckTraceStems(config);
+  const std::string config_hash = ConfigHash(config, runs, seed);
+
+  // ---- Resume: the runs already in runs.csv are not run again.
+  const std::filesystem::path out_dir =
+      options.out_dir.empty() ? std::filesystem::path("results") / config.name : options.out_dir;
+  const std::filesystem::path runs_csv = out_dir / "runs.csv";
+  const ResumedRuns resumed = ResumeFromRunsCsv(runs_csv, options.resume, all_runs, config_hash);
+  std::map<std::string, const PlannerVariant*> variant_by_name;
+  for (const PlannerVariant& v : config.variants) variant_by_name[v.name] = &v;
+  std::vector<PlannedRun> todo;
+  for (const RunKey* key : selected) {
+    if (resumed.done.count(key->run_index)) continue;
+    PlannedRun planned;
+    planned.key = *key;
+    planned.variant = variant_by_name.at(key->variant);
+    todo.push_back(std::move(planned));
+  }
+
+  // ---- Load and check the scenarios, then start the results folder.
+  const std::vector<std::shared_ptr<const LoadedScenario>> scenarios =
+      LoadSelectedScenarios(config, selected, &todo);
+  std::filesystem::create_directories(out_dir);
+  // Start runs.csv afresh, or rewrite the resumed rows (dropping a record cut short).
+  WriteRunsCsv(resumed.table, runs_csv);
+  if (config.write_traces) {
+    for (const auto& scenario : scenarios) {
+      const std::filesystem::path dir = out_dir / "traces" / scenario->spec().name;
+      std::filesystem::create_directories(dir);
+      WriteScenarioTraces(*scenario, dir);
+    }
+  }
+  // The manifest records the reference the tables use (make_tables reads it from there).
+  ExperimentConfig manifest_config = config;
+  if (!options.reference.empty()) manifest_config.reference = options.reference;
+  ManifestWriter manifest(
+      out_dir / "manifest.yaml", manifest_config, seed, runs, config_hash,
+      static_cast<long long>(all_runs.size()), static_cast<long long>(selected.size()),
+      MakeSessionInfo(options, jobs, todo, resumed.done.size(), scenarios), options.resume);
+
+  // ---- Execute.
+  RowAppender appender(runs_csv);
+  std::map<std::string, int> runs_per_planner;
+  for (const PlannedRun& p : todo) ++runs_per_planner[p.key.planner];
+  const int workers = std::max(1, std::min<int>(jobs, static_cast<int>(todo.size())));
+  ProgressReporter progress(runs_per_planner, static_cast<int>(resumed.done.size()), workers,
+                            options.progress);
+  ExecuteRuns(config, options, todo, scenarios, config_hash, out_dir, workers,
+              RunSinks{&appender, &manifest, &progress});
   progress.Finish();
 
-  // The canonical file: sorted by run_index.
+  // ---- Summarise: the canonical runs.csv (sorted by run_index) and every table.
   RunsTable final_runs = ReadRunsCsv(runs_csv);
   final_runs.SortByRunIndex();
   WriteRunsCsv(final_runs, runs_csv);
