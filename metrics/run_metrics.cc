@@ -288,15 +288,12 @@ EgoKinematics ComputeEgoKinematics(const SimulationTrace& trace, const MetricsSe
   return out;
 }
 
-RunMetrics ComputeRunMetrics(const SimulationTrace& trace, const MetricsSettings& settings) {
-  const EgoKinematics kinematics = ComputeEgoKinematics(trace, settings);  // validates
-  const std::vector<EgoSample>& ego = trace.ego;
-  const std::size_t n = ego.size();
-  RunMetrics m;
-  m.sim_steps = static_cast<int>(n) - 1;
-  m.duration_s = ego.back().t - ego.front().t;
+namespace {
 
-  // --- Outcome flags ---
+// ---- The parts of ComputeRunMetrics, in the order they are computed ------------------------
+
+// Planner error, collisions (the first one's time and kind), off the road.
+void ComputeOutcomeFlags(const SimulationTrace& trace, RunMetrics& m) {
   m.planner_error = trace.termination == TerminationReason::kPlannerError;
   for (const PlanCall& call : trace.plan_calls) {
     if (call.status == PlanCallStatus::kError) m.planner_error = true;
@@ -312,8 +309,14 @@ RunMetrics ComputeRunMetrics(const SimulationTrace& trace, const MetricsSettings
     m.collision_kind = first_collision->kind;
   }
   m.off_road = trace.termination == TerminationReason::kOffRoad;
+}
 
-  // --- Merge ---
+// The merge: the first step in the target lane, where on the start lane it left, the ego's mean
+// acceleration until then, its leader and follower there. Returns the merge's step (ego.size()
+// if the ego never merged).
+std::size_t ComputeMerge(const SimulationTrace& trace, RunMetrics& m) {
+  const std::vector<EgoSample>& ego = trace.ego;
+  const std::size_t n = ego.size();
   std::size_t merge_index = n;
   for (std::size_t k = 0; k < n; ++k) {
     if (ego[k].lane == trace.target_lane) {
@@ -351,6 +354,12 @@ RunMetrics ComputeRunMetrics(const SimulationTrace& trace, const MetricsSettings
       }
     }
   }
+  return merge_index;
+}
+
+// The outcome from the flags (planner error before collision before off-road before merged),
+// and success.
+void ClassifyOutcome(RunMetrics& m) {
   if (m.planner_error) {
     m.outcome = RunOutcome::kPlannerError;
   } else if (m.collision) {
@@ -364,8 +373,13 @@ RunMetrics ComputeRunMetrics(const SimulationTrace& trace, const MetricsSettings
   }
   // NaN remaining lane (never on the start lane before the merge) cannot contradict success.
   m.success = m.outcome == RunOutcome::kMerged && !(m.remaining_lane_m < 0.0);
+}
 
-  // --- Safety ---
+// Time to collision, gaps and time headway over the run; the gaps after the merge.
+void ComputeSafety(const SimulationTrace& trace, const MetricsSettings& settings,
+                   std::size_t merge_index, RunMetrics& m) {
+  const std::vector<EgoSample>& ego = trace.ego;
+  const std::size_t n = ego.size();
   if (m.merged) {
     m.post_merge_min_gap_follower_m = kInf;
     m.post_merge_min_gap_leader_m = kInf;
@@ -399,8 +413,11 @@ RunMetrics ComputeRunMetrics(const SimulationTrace& trace, const MetricsSettings
           std::min(m.post_merge_min_gap_leader_m, neighbors.leader_gap_m);
     }
   }
+}
 
-  // --- Comfort ---
+// Accelerations, jerk and yaw rate against the comfort limits.
+void ComputeComfort(const EgoKinematics& kinematics, const MetricsSettings& settings,
+                    RunMetrics& m) {
   if (!kinematics.t_s.empty()) {
     const auto [min_lon, max_lon] =
         std::minmax_element(kinematics.lon_accel_mps2.begin(), kinematics.lon_accel_mps2.end());
@@ -421,8 +438,12 @@ RunMetrics ComputeRunMetrics(const SimulationTrace& trace, const MetricsSettings
                   m.max_abs_jerk_mps3 <= settings.max_abs_jerk_mps3 &&
                   m.max_abs_lon_jerk_mps3 <= settings.max_abs_lon_jerk_mps3 &&
                   m.max_abs_yaw_rate_radps <= settings.max_abs_yaw_rate_radps;
+}
 
-  // --- Efficiency ---
+// Mean speed and its RMS error to the desired speed.
+void ComputeEfficiency(const SimulationTrace& trace, RunMetrics& m) {
+  const std::vector<EgoSample>& ego = trace.ego;
+  const std::size_t n = ego.size();
   double speed_sum = 0.0;
   double error_sq_sum = 0.0;
   for (const EgoSample& s : ego) {
@@ -431,8 +452,11 @@ RunMetrics ComputeRunMetrics(const SimulationTrace& trace, const MetricsSettings
   }
   m.mean_speed_mps = speed_sum / static_cast<double>(n);
   m.speed_rms_error_mps = std::sqrt(error_sq_sum / static_cast<double>(n));
+}
 
-  // --- Reactive traffic ---
+// What the ego did to model-driven traffic, and the traffic's own overlaps.
+void ComputeTrafficMetrics(const SimulationTrace& trace, const MetricsSettings& settings,
+                           RunMetrics& m) {
   m.traffic = trace.traffic;
   {
     bool any_model_driven = false;
@@ -456,8 +480,10 @@ RunMetrics ComputeRunMetrics(const SimulationTrace& trace, const MetricsSettings
     }
     m.traffic_collisions = static_cast<int>(pairs.size());
   }
+}
 
-  // --- Planning calls ---
+// The planning calls: counts of clamped, overridden, failed and late calls; planning times.
+void ComputePlanningCalls(const SimulationTrace& trace, RunMetrics& m) {
   m.steps = static_cast<int>(trace.plan_calls.size());
   std::vector<double> plan_ms;
   plan_ms.reserve(trace.plan_calls.size());
@@ -475,6 +501,24 @@ RunMetrics ComputeRunMetrics(const SimulationTrace& trace, const MetricsSettings
     m.plan_ms_p95 = Percentile(plan_ms, 0.95);
     m.plan_ms_max = *std::max_element(plan_ms.begin(), plan_ms.end());
   }
+}
+
+}  // namespace
+
+RunMetrics ComputeRunMetrics(const SimulationTrace& trace, const MetricsSettings& settings) {
+  const EgoKinematics kinematics = ComputeEgoKinematics(trace, settings);  // validates
+  const std::vector<EgoSample>& ego = trace.ego;
+  RunMetrics m;
+  m.sim_steps = static_cast<int>(ego.size()) - 1;
+  m.duration_s = ego.back().t - ego.front().t;
+  ComputeOutcomeFlags(trace, m);
+  const std::size_t merge_index = ComputeMerge(trace, m);
+  ClassifyOutcome(m);
+  ComputeSafety(trace, settings, merge_index, m);
+  ComputeComfort(kinematics, settings, m);
+  ComputeEfficiency(trace, m);
+  ComputeTrafficMetrics(trace, settings, m);
+  ComputePlanningCalls(trace, m);
   return m;
 }
 
