@@ -1,0 +1,424 @@
+// The reactive traffic model (traffic_model.h) in motion: lane membership and the offsets between
+// lanes, leaders and followers, IDM with yielding, MOBIL decisions and aborts, kinematics.
+#include "simulation/traffic_model.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include "models/vehicle_models.h"
+#include "simulation/traffic_model_parts.h"
+
+namespace merge {
+
+using namespace traffic_internal;  // NOLINT(build/namespaces): the model's own constants
+
+double TrafficModel::Offset(int lane, double p, int other) const {
+  // A lazily filled table of the arc-length offset between the two lanes every kOffsetStep along
+  // `lane`, linearly interpolated. An entry is computed by a local projection around its nearest
+  // filled neighbour (vehicles move on, so one is usually next to it), else by a full one.
+  const int n = road_.num_lanes();
+  std::vector<double>& table = offsets_[static_cast<std::size_t>(lane * n + other)];
+  const Lane& from = road_.lane(lane);
+  const Lane& to = road_.lane(other);
+  if (table.empty()) {
+    table.assign(static_cast<std::size_t>(from.length() / kOffsetStep) + 2,
+                 std::numeric_limits<double>::quiet_NaN());
+  }
+  const auto entry = [&](std::size_t i) {
+    if (!std::isnan(table[i])) return table[i];
+    const double at = std::min(static_cast<double>(i) * kOffsetStep, from.length());
+    const Vec2 xy = from.PositionFast(at);
+    std::optional<double> hint;
+    for (std::size_t k = 1; k <= 3 && !hint; ++k) {
+      if (i >= k && !std::isnan(table[i - k])) hint = at + table[i - k];
+      if (i + k < table.size() && !std::isnan(table[i + k])) hint = at + table[i + k];
+    }
+    const LanePoint point = hint ? to.ProjectNear(xy, *hint, 4.0 * kOffsetStep) : to.Project(xy);
+    table[i] = point.p - at;
+    return table[i];
+  };
+  const double u = Clamp(p, 0.0, from.length()) / kOffsetStep;
+  const std::size_t i = std::min(table.size() - 2, static_cast<std::size_t>(u));
+  const double f = Clamp(u - static_cast<double>(i), 0.0, 1.0);
+  return (1.0 - f) * entry(i) + f * entry(i + 1);
+}
+
+LanePoint TrafficModel::MapNear(int lane, double p, double d, int other) const {
+  // Road::MapToLane searches the whole target lane; a local search around the offset suffices.
+  return road_.lane(other).ProjectNear(road_.lane(lane).ToGlobalFast(p, d),
+                                       p + Offset(lane, p, other), 3.0);
+}
+
+bool TrafficModel::InOldLane(const Vehicle& vehicle) const {
+  if (vehicle.from_lane < 0) return false;
+  const Lane& from = road_.lane(vehicle.from_lane);
+  if (vehicle.p_from >= from.length()) return false;
+  return std::abs(vehicle.d_from) - 0.5 * vehicle.width <
+         0.5 * from.WidthFast(vehicle.p_from) - settings_.lane_overlap;
+}
+
+bool TrafficModel::Reaches(int lane, double p, double d, double extent, Side side) const {
+  const double half = 0.5 * road_.lane(lane).WidthFast(p);
+  const double outward = side == Side::kLeft ? d : -d;
+  return outward + extent > half + settings_.lane_overlap;
+}
+
+void TrafficModel::AddEntry(int lane, double p, double v, double length, int vehicle) {
+  if (lane < 0 || lane >= static_cast<int>(lanes_.size())) return;
+  lanes_[lane].push_back(Entry{p, v, length, vehicle});
+}
+
+void TrafficModel::SortLanes() {
+  for (std::vector<Entry>& entries : lanes_) {
+    std::sort(entries.begin(), entries.end(), [](const Entry& x, const Entry& y) {
+      return x.p != y.p ? x.p < y.p : x.vehicle < y.vehicle;
+    });
+  }
+}
+
+void TrafficModel::BuildMembership(const EgoSample* ego) {
+  for (std::vector<Entry>& entries : lanes_) entries.clear();
+  ego_lanes_.clear();
+  for (int i = 0; i < static_cast<int>(vehicles_.size()); ++i) {
+    const Vehicle& vehicle = vehicles_[i];
+    if (!vehicle.alive || vehicle.pending) continue;
+    if (vehicle.model) {
+      AddEntry(vehicle.lane, vehicle.p, vehicle.v, vehicle.length, i);
+      if (InOldLane(vehicle)) {
+        AddEntry(vehicle.from_lane, vehicle.p_from, vehicle.v, vehicle.length, i);
+      }
+      continue;
+    }
+    const AgentSample& s = vehicle.sample;
+    if (s.lane < 0) continue;
+    const Lane& lane = road_.lane(s.lane);
+    const Vec2 h = lane.HeadingFast(s.p);
+    const double offset = s.heading - std::atan2(h.y(), h.x());
+    const double speed = std::max(0.0, s.vx * h.x() + s.vy * h.y());
+    AddEntry(s.lane, s.p, speed, s.length, i);
+    const double extent =
+        0.5 * s.width * std::abs(std::cos(offset)) + 0.5 * s.length * std::abs(std::sin(offset));
+    for (const Side side : {Side::kLeft, Side::kRight}) {
+      if (!Reaches(s.lane, s.p, s.d, extent, side)) continue;
+      const std::optional<int> neighbour = road_.NeighborAt(s.lane, side, s.p);
+      if (!neighbour) continue;
+      const LanePoint mapped = MapNear(s.lane, s.p, s.d, *neighbour);
+      AddEntry(*neighbour, mapped.p, speed, s.length, i);
+    }
+  }
+  if (ego != nullptr && ego->lane >= 0) {
+    ego_d_ = ego->d;
+    ego_dtheta_ = ego->dtheta;
+    const double along = ego->v * std::cos(ego->dtheta);
+    AddEntry(ego->lane, ego->p, along, ego->length, kEgo);
+    ego_lanes_.push_back(ego->lane);
+    const double extent = 0.5 * ego->width * std::abs(std::cos(ego->dtheta)) +
+                          0.5 * ego->length * std::abs(std::sin(ego->dtheta));
+    const double d_ahead = ego->d + ego->v * std::sin(ego->dtheta) * settings_.cut_in_anticipation;
+    for (const Side side : {Side::kLeft, Side::kRight}) {
+      const double d = side == Side::kLeft ? std::max(ego->d, d_ahead) : std::min(ego->d, d_ahead);
+      if (!Reaches(ego->lane, ego->p, d, extent, side)) continue;
+      const std::optional<int> neighbour = road_.NeighborAt(ego->lane, side, ego->p);
+      if (!neighbour) continue;
+      const LanePoint mapped = MapNear(ego->lane, ego->p, ego->d, *neighbour);
+      AddEntry(*neighbour, mapped.p, along, ego->length, kEgo);
+      ego_lanes_.push_back(*neighbour);
+    }
+  }
+  SortLanes();
+}
+
+TrafficModel::Neighbour TrafficModel::Ahead(int lane, double p, int self) const {
+  const std::vector<Entry>& entries = lanes_[lane];
+  auto it = std::lower_bound(entries.begin(), entries.end(), p,
+                             [](const Entry& e, double value) { return e.p < value; });
+  for (; it != entries.end(); ++it) {
+    if (it->vehicle == self) continue;
+    return Neighbour{it->vehicle, it->p, it->v, it->length};
+  }
+  return Neighbour{};
+}
+
+TrafficModel::Neighbour TrafficModel::Behind(int lane, double p, int self) const {
+  const std::vector<Entry>& entries = lanes_[lane];
+  auto it = std::lower_bound(entries.begin(), entries.end(), p,
+                             [](const Entry& e, double value) { return e.p < value; });
+  while (it != entries.begin()) {
+    --it;
+    if (it->vehicle == self) continue;
+    return Neighbour{it->vehicle, it->p, it->v, it->length};
+  }
+  return Neighbour{};
+}
+
+double TrafficModel::IdmOf(int vehicle, double v, double v_lead, double gap) const {
+  if (vehicle >= 0 && vehicles_[vehicle].model) {
+    return IdmAcceleration(v, v_lead, gap, vehicles_[vehicle].driver.idm);
+  }
+  // A replayed vehicle or the ego as MOBIL's follower: a generic driver that does not brake on a
+  // free road at its current speed.
+  IdmParams idm = generic_idm_;
+  idm.v_des = std::max(v, 1.0);
+  return IdmAcceleration(v, v_lead, gap, idm);
+}
+
+double TrafficModel::Accelerate(Vehicle* vehicle) {
+  const int self = static_cast<int>(vehicle - vehicles_.data());
+  const IdmParams& idm = vehicle->driver.idm;
+  double acceleration = IdmAcceleration(vehicle->v, vehicle->v, kIdmFreeRoadGap, idm);
+  int binding = kNoVehicle;
+  const auto follow = [&](int lane, double p) {
+    const Neighbour leader = Ahead(lane, p, self);
+    if (!leader.exists()) return;
+    const double gap = leader.p - p - 0.5 * (leader.length + vehicle->length);
+    const double a = IdmAcceleration(vehicle->v, leader.v, gap, idm);
+    if (a < acceleration) {
+      acceleration = a;
+      binding = leader.vehicle;
+    }
+  };
+  follow(vehicle->lane, vehicle->p);
+  if (InOldLane(*vehicle)) follow(vehicle->from_lane, vehicle->p_from);
+  const LaneInfo& info = lane_info_[vehicle->lane];
+  if (vehicle->from_lane < 0 && info.dead_end) {
+    const double gap = info.deadline - vehicle->p - 0.5 * vehicle->length;
+    const double a = IdmAcceleration(vehicle->v, 0.0, gap, idm);
+    if (a < acceleration) {
+      acceleration = a;
+      binding = kObstacle;
+    }
+  }
+  if (settings_.yielding && vehicle->from_lane < 0 && !info.dead_end) {
+    int merger = kNoVehicle;
+    const double a = YieldToMerger(*vehicle, self, &merger);
+    if (a < acceleration) {
+      acceleration = a;
+      binding = merger;
+    }
+  }
+  vehicle->a = Clamp(acceleration, -settings_.max_decel, settings_.a_max);
+  vehicle->follows_ego = binding == kEgo;
+  return acceleration;
+}
+
+double TrafficModel::YieldToMerger(const Vehicle& vehicle, int self, int* merger) const {
+  double best = kInf;
+  for (const Side side : {Side::kLeft, Side::kRight}) {
+    const std::optional<int> ramp = road_.NeighborAt(vehicle.lane, side, vehicle.p);
+    if (!ramp || !lane_info_[*ramp].dead_end) continue;
+    const double here = vehicle.p + Offset(vehicle.lane, vehicle.p, *ramp);
+    const Neighbour m = Ahead(*ramp, here, self);
+    if (!m.exists() || m.vehicle == kObstacle) continue;
+    MergerView view;
+    view.gap = m.p - here - 0.5 * (m.length + vehicle.length);
+    view.v = m.v;
+    view.to_lane_end = lane_info_[*ramp].deadline - (m.p + 0.5 * m.length);
+    // The driver's lane lies on the ramp's other side: left of a ramp on its right (d > 0).
+    const double toward = side == Side::kRight ? 1.0 : -1.0;
+    if (m.vehicle == kEgo) {
+      view.toward_offset = toward * ego_d_;
+      view.toward_heading = toward * ego_dtheta_;
+    } else {
+      const Vehicle& other = vehicles_[m.vehicle];
+      view.toward_offset = toward * (other.model ? other.d : other.sample.d);
+    }
+    const double a = YieldAcceleration(vehicle.v, vehicle.driver.idm, vehicle.driver.yield_decel,
+                                       view, settings_.yielding_params);
+    if (a < best) {
+      best = a;
+      *merger = m.vehicle;
+    }
+  }
+  return best;
+}
+
+void TrafficModel::Decide(Vehicle* vehicle) {
+  if (vehicle->from_lane >= 0 || vehicle->maneuver || t_ + 1e-9 < vehicle->next_decision) return;
+  vehicle->next_decision += settings_.decision_period;
+  if (t_ - vehicle->last_change_end < settings_.min_time_between_changes) return;
+  const int self = static_cast<int>(vehicle - vehicles_.data());
+  const int lane = vehicle->lane;
+  const LaneInfo& info = lane_info_[lane];
+  const double p = vehicle->p, v = vehicle->v, L = vehicle->length;
+  const double T = vehicle->driver.lane_change_duration;
+  const IdmParams& idm = vehicle->driver.idm;
+
+  // The driver's acceleration now, counting a merging vehicle on an adjacent on-ramp ahead as a
+  // leader it will soon have (the incentive to make room).
+  double self_now = vehicle->a;
+  if (settings_.anticipate_mergers && !info.dead_end) {
+    for (const Side side : {Side::kLeft, Side::kRight}) {
+      const std::optional<int> ramp = road_.NeighborAt(lane, side, p);
+      if (!ramp || !lane_info_[*ramp].dead_end) continue;
+      const double here = p + Offset(lane, p, *ramp);
+      const Neighbour merger = Ahead(*ramp, here, self);
+      if (!merger.exists()) continue;
+      const double gap = merger.p - here - 0.5 * (merger.length + L);
+      if (gap > 0.0 && gap < kMergerRange) {
+        self_now = std::min(self_now, IdmAcceleration(v, merger.v, gap, idm));
+      }
+    }
+  }
+
+  const Neighbour old_leader = Ahead(lane, p, self);
+  const Neighbour old_follower = Behind(lane, p, self);
+  double best_incentive = -kInf;
+  int best_target = -1;
+  LanePoint best_point;
+  for (const Side side : {Side::kLeft, Side::kRight}) {
+    const bool mandatory = info.dead_end && side == info.to_continuation;
+    if (info.dead_end && !mandatory) continue;
+    const std::optional<int> target = road_.ChangeTargetAt(lane, side, p);
+    if (!target || lane_info_[*target].shoulder || lane_info_[*target].dead_end) continue;
+    // The position in the target lane by the lanes' offset (exact projection for the chosen one).
+    LanePoint point;
+    point.p = p + Offset(lane, p, *target);
+    const double target_length = road_.lane(*target).length();
+    if (point.p <= 0.0 || point.p >= target_length) continue;
+    if (!mandatory) {
+      // Discretionary: the change must stay allowed through the crossing, and the target lane
+      // must continue beyond the manoeuvre.
+      if (road_.ChangeTargetAt(lane, side, p + 0.5 * v * T) != target) continue;
+      if (target_length - point.p < v * T + 20.0) continue;
+    }
+    const Neighbour leader = Ahead(*target, point.p, self);
+    const Neighbour follower = Behind(*target, point.p, self);
+    const double gap_front =
+        leader.exists() ? leader.p - point.p - 0.5 * (leader.length + L) : kInf;
+    const double gap_rear =
+        follower.exists() ? point.p - follower.p - 0.5 * (follower.length + L) : kInf;
+    if (gap_front < settings_.min_change_gap || gap_rear < settings_.min_change_gap) continue;
+
+    MobilAccelerations acc;
+    acc.self_now = self_now;
+    acc.self_after = leader.exists() ? IdmAcceleration(v, leader.v, gap_front, idm)
+                                     : IdmAcceleration(v, v, kIdmFreeRoadGap, idm);
+    if (follower.exists()) {
+      const double vf = follower.v;
+      acc.new_follower_now =
+          leader.exists() ? IdmOf(follower.vehicle, vf, leader.v,
+                                  leader.p - follower.p - 0.5 * (leader.length + follower.length))
+                          : IdmOf(follower.vehicle, vf, vf, kIdmFreeRoadGap);
+      acc.new_follower_after = IdmOf(follower.vehicle, vf, v, gap_rear);
+    }
+    if (old_follower.exists()) {
+      const double vo = old_follower.v;
+      const double gap_o = p - old_follower.p - 0.5 * (old_follower.length + L);
+      acc.old_follower_now = IdmOf(old_follower.vehicle, vo, v, gap_o);
+      acc.old_follower_after = old_leader.exists()
+                                   ? IdmOf(old_follower.vehicle, vo, old_leader.v,
+                                           old_leader.p - old_follower.p -
+                                               0.5 * (old_leader.length + old_follower.length))
+                                   : IdmOf(old_follower.vehicle, vo, vo, kIdmFreeRoadGap);
+    }
+    MobilParams mobil = vehicle->driver.mobil;
+    if (mandatory) {
+      mobil.preferred_side = side;
+      mobil.bias = settings_.mandatory_bias;
+    }
+    const MobilDecision decision = EvaluateMobil(acc, side, mobil);
+    if (!decision.change || acc.self_after < -settings_.b_safe) continue;
+    if (decision.incentive > best_incentive) {
+      best_incentive = decision.incentive;
+      best_target = *target;
+      best_point = point;
+    }
+  }
+  if (best_target < 0) return;
+  best_point = MapNear(lane, p, vehicle->d, best_target);
+
+  vehicle->from_lane = lane;
+  vehicle->p_from = p;
+  vehicle->d_from = vehicle->d;
+  vehicle->lane = best_target;
+  vehicle->p = best_point.p;
+  vehicle->d = best_point.d;
+  vehicle->maneuver = true;
+  vehicle->tau = 0.0;
+  vehicle->T = T;
+  vehicle->profile = Quintic::To0(vehicle->d, vehicle->d_rate, T);
+  ++lane_changes_started_;
+  // Visible to the decisions that follow in this step.
+  std::vector<Entry>& entries = lanes_[best_target];
+  const Entry entry{vehicle->p, v, L, self};
+  entries.insert(std::upper_bound(entries.begin(), entries.end(), entry,
+                                  [](const Entry& x, const Entry& y) {
+                                    return x.p != y.p ? x.p < y.p : x.vehicle < y.vehicle;
+                                  }),
+                 entry);
+}
+
+void TrafficModel::CheckAbort(Vehicle* vehicle) {
+  if (vehicle->from_lane < 0) return;
+  const double half = 0.5 * road_.lane(vehicle->lane).WidthFast(vehicle->p);
+  if (std::abs(vehicle->d) <= half) return;  // the centre has crossed: no way back
+  const int self = static_cast<int>(vehicle - vehicles_.data());
+  const Neighbour leader = Ahead(vehicle->lane, vehicle->p, self);
+  const Neighbour follower = Behind(vehicle->lane, vehicle->p, self);
+  const double L = vehicle->length;
+  const double gap_front =
+      leader.exists() ? leader.p - vehicle->p - 0.5 * (leader.length + L) : kInf;
+  const double gap_rear =
+      follower.exists() ? vehicle->p - follower.p - 0.5 * (follower.length + L) : kInf;
+  if (gap_front >= kAbortGap && gap_rear >= kAbortGap) return;
+  // Back to the old lane's centre: a change from the target lane back to the old one.
+  const LanePoint back = MapNear(vehicle->lane, vehicle->p, vehicle->d, vehicle->from_lane);
+  const int target = vehicle->lane;
+  vehicle->lane = vehicle->from_lane;
+  vehicle->from_lane = target;
+  vehicle->p_from = vehicle->p;
+  vehicle->d_from = vehicle->d;
+  vehicle->p = back.p;
+  vehicle->d = back.d;
+  vehicle->T = std::max(1.5, vehicle->tau);
+  vehicle->tau = 0.0;
+  vehicle->profile = Quintic::To0(vehicle->d, vehicle->d_rate, vehicle->T);
+  vehicle->maneuver = true;
+  ++lane_changes_aborted_;
+}
+
+void TrafficModel::Integrate(Vehicle* vehicle) {
+  const Lane& lane = road_.lane(vehicle->lane);
+  const double a = vehicle->a;
+  double ds = 0.0;
+  double v_next = 0.0;
+  if (a < 0.0 && vehicle->v + a * dt_ < 0.0) {
+    ds = 0.5 * vehicle->v * vehicle->v / -a;  // stops within the step (StepNonEgo)
+  } else {
+    ds = vehicle->v * dt_ + 0.5 * a * dt_ * dt_;
+    v_next = vehicle->v + a * dt_;
+  }
+  const double scale = std::max(kMinFrenetScale, 1.0 - vehicle->d * lane.CurvatureFast(vehicle->p));
+  vehicle->p += ds / scale;
+  vehicle->v = std::max(0.0, v_next);
+  if (vehicle->maneuver) {
+    vehicle->tau += dt_;
+    if (vehicle->tau >= vehicle->T) {
+      vehicle->maneuver = false;
+      vehicle->d = 0.0;
+      vehicle->d_rate = 0.0;
+      vehicle->d_accel = 0.0;
+      if (vehicle->from_lane >= 0) {
+        vehicle->from_lane = -1;
+        vehicle->last_change_end = t_ + dt_;
+      }
+    } else {
+      vehicle->d = vehicle->profile.Value(vehicle->tau);
+      vehicle->d_rate = vehicle->profile.Rate(vehicle->tau);
+      vehicle->d_accel = vehicle->profile.Accel(vehicle->tau);
+    }
+  }
+  if (vehicle->from_lane >= 0) {
+    const Lane& from = road_.lane(vehicle->from_lane);
+    const LanePoint point =
+        from.ProjectNear(lane.ToGlobalFast(vehicle->p, vehicle->d), vehicle->p_from + ds, 10.0);
+    vehicle->p_from = point.p;
+    vehicle->d_from = point.d;
+  }
+  if (vehicle->p >= lane.length()) vehicle->alive = false;  // leaves the map
+}
+
+}  // namespace merge
