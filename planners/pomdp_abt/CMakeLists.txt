@@ -3,6 +3,7 @@
 target_sources(merge_planners PRIVATE
   ${CMAKE_CURRENT_SOURCE_DIR}/lane_tables.cc
   ${CMAKE_CURRENT_SOURCE_DIR}/merging_model.cc
+  ${CMAKE_CURRENT_SOURCE_DIR}/merging_model_step.cc
   ${CMAKE_CURRENT_SOURCE_DIR}/paper_reward.cc
   ${CMAKE_CURRENT_SOURCE_DIR}/pomdp_abt_params.cc
   ${CMAKE_CURRENT_SOURCE_DIR}/pomdp_abt_planner.cc)
