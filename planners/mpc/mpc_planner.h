@@ -74,6 +74,14 @@
 
 namespace merge {
 
+namespace mpc {  // the steps of a planning call (planners/mpc/mpc_plan_steps.h)
+struct CallSetup;
+struct Candidate;
+struct MpcGap;
+struct PredictedVehicle;
+struct SolveOutcome;
+}  // namespace mpc
+
 /// How the MPC predicts the other vehicles.
 enum class MpcPrediction {
   kConstantVelocity,  ///< constant speed along their lane
@@ -220,6 +228,22 @@ class MpcPlanner : public Planner {
     std::vector<double> a;           // [m/s^2]
     std::vector<double> dtheta;      // [rad]
   };
+
+  // The steps of DoPlan that use the state below (the others are in mpc_plan_steps.h).
+  // The call's corridor: the cached static tables of its source lane and this call's scalars.
+  void SetUpCorridor(const mpc::CallSetup& call, mpc::MpcProblem* problem);
+  // One solve per gap from its best initial guess, each solution checked by a rollout; keeps
+  // the solutions in previous_ for the next call's warm starts.
+  mpc::SolveOutcome SolveGaps(const mpc::CallSetup& call, const PlanningBudget& budget,
+                              const std::vector<mpc::PredictedVehicle>& vehicles,
+                              const std::vector<mpc::MpcGap>& gaps, mpc::MpcProblem* problem);
+  // The gap's previous solution (key as in previous_) shifted to this call's knot start times,
+  // if there is one.
+  std::optional<std::pair<std::vector<double>, std::vector<double>>> WarmStart(
+      const std::pair<int, int>& key, const std::vector<double>& knot_start, int num_knots) const;
+  // The candidate whose first knot is the control; remembers its gap in chosen_key_.
+  const mpc::Candidate& ChooseCandidate(const std::vector<mpc::Candidate>& candidates,
+                                        const std::vector<mpc::PredictedVehicle>& vehicles);
 
   MpcParams params_;
   ScenarioContext context_;
