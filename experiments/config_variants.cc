@@ -20,6 +20,8 @@ namespace merge {
 namespace config_internal {
 
 // ---- Sweepable settings -------------------------------------------------------------------------
+namespace {
+
 
 const std::vector<SettingSpec>& Settings() {
   static const std::vector<SettingSpec> kSettings = {
@@ -36,6 +38,8 @@ const std::vector<SettingSpec>& Settings() {
   return kSettings;
 }
 
+}  // namespace
+
 const SettingSpec* FindSetting(const std::string& name) {
   for (const SettingSpec& spec : Settings()) {
     if (name == spec.name) return &spec;
@@ -49,6 +53,8 @@ std::string SettingNames() {
     names += (names.empty() ? "" : ", ") + std::string(spec.name);
   return names;
 }
+
+namespace {
 
 // A setting's value was range-checked at load; this applies it to the variant.
 void ApplySetting(const std::string& name, double value, PlannerVariant* variant,
@@ -89,6 +95,8 @@ std::string ValueText(const YAML::Node& value) {
   return value.Scalar();
 }
 
+}  // namespace
+
 std::vector<std::string> SplitPath(const std::string& path) {
   std::vector<std::string> parts;
   std::string part;
@@ -103,6 +111,8 @@ std::vector<std::string> SplitPath(const std::string& path) {
   parts.push_back(part);
   return parts;
 }
+
+namespace {
 
 // Sets `path` (dotted) in the mapping `root` to `value`, creating mappings on the way. Returns
 // false (and names the offending component in *what) if a component on the way is not a mapping.
@@ -227,6 +237,8 @@ void ValidateVariant(const ExperimentConfig& config, const PlannerVariant& varia
                           error.what());
   }
 }
+
+}  // namespace
 
 }  // namespace config_internal
 

@@ -19,6 +19,8 @@
 
 namespace merge::config_internal {
 
+namespace {
+
 // A `scenarios` entry that selects rows of a scenario index.
 struct IndexSelectionFields {
   std::filesystem::path index;
@@ -92,11 +94,10 @@ void SelectFromIndex(const IndexSelectionFields& fields, const std::string& key,
   if (!std::filesystem::is_regular_file(path, error)) {
     const bool exists = std::filesystem::exists(path, error);
     locations.Fail(key + ".index", "an existing scenario index (a CSV file such as index.csv)",
-                   "'" + path.string() + "' (" +
-                       (error    ? error.message()
-                        : exists ? "not a file"
-                                 : "not found") +
-                       ")");
+                   fmt::format("'{}' ({})", path.string(),
+                               error    ? error.message()
+                               : exists ? std::string("not a file")
+                                        : std::string("not found")));
   }
   const ScenarioIndex index = ReadScenarioIndex(path);
   const std::string index_name = path.filename().string();
@@ -142,6 +143,8 @@ void SelectFromIndex(const IndexSelectionFields& fields, const std::string& key,
     }
   }
 }
+
+}  // namespace
 
 // Expands the `scenarios` entries (paths, globs, index selections) into config->scenario_files
 // and config->scenarios, and records each entry in config->scenario_sources.

@@ -22,11 +22,6 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-// `heading` (a unit vector) turned counter-clockwise by the angle whose cos / sin are given.
-Vec2 Rotated(const Vec2& heading, double c, double s) {
-  return Vec2(c * heading.x() - s * heading.y(), s * heading.x() + c * heading.y());
-}
-
 }  // namespace
 
 FastIdm::FastIdm(const IdmParams& params) : params_(params) {
