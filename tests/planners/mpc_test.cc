@@ -20,6 +20,7 @@
 #include "planners/mpc/mpc_problem.h"
 #include "planners/registry.h"
 #include "utilities/yaml_fields.h"
+#include "tests/common/closed_loop_harness.h"
 #include "tests/common/on_ramp.h"
 
 namespace merge {
@@ -37,103 +38,15 @@ using testing::kTargetStartX;
 using testing::ObserveAt;
 using testing::OnRamp;
 
-constexpr double kSimStep = 0.04;       // 25 Hz, the recordings' frame period
 
-struct CallRecord {
-  double t = 0.0;
-  EgoState ego;
-  PlanResult result;
-};
+using CallRecord = testing::ClosedLoopCall;
 
 // Closed loop of the MPC on `road` (target lane 1), zero-order hold of the controls.
-class ClosedLoop {
+class ClosedLoop : public testing::ClosedLoopHarness {
  public:
   ClosedLoop(const Road& road, EgoState ego, double period, MpcParams params = {})
-      : road_(road), period_(period), planner_(params), ego_(ego) {
-    ScenarioContext context;
-    context.scenario_name = "on_ramp";
-    context.road = &road_;
-    context.target_lane = 1;
-    context.control_period = period;
-    context.ego_length = kEgoLength;
-    context.ego_width = kEgoWidth;
-    planner_.Reset(1, context);
-  }
-
-  std::vector<Agent> agents;
-
-  const CallRecord& Step() {
-    const Observation obs = ObserveAt(road_, t_, ego_, control_, agents, period_);
-    PlanResult result = planner_.Plan(obs, PlanningBudget{1000.0 * period_});
-    EXPECT_NE(result.status, PlanStatus::kError) << result.message;
-    const VehicleLimits limits;
-    control_.a = std::clamp(result.control.a, limits.a_min, limits.a_max);
-    control_.dtheta = std::clamp(result.control.dtheta, -limits.dtheta_max, limits.dtheta_max);
-    if (control_.a != result.control.a || control_.dtheta != result.control.dtheta) ++clamps_;
-    calls_.push_back(CallRecord{t_, ego_, std::move(result)});
-    const int substeps = static_cast<int>(std::ceil(period_ / kSimStep - 1e-9));
-    const double dt = period_ / substeps;
-    for (int k = 0; k < substeps; ++k) {
-      const int lane_before = ego_.lane;
-      ego_ = StepEgo(road_, ego_, control_, dt);
-      if (ego_.lane != lane_before && std::isnan(switch_time_)) {
-        switch_time_ = t_ + (k + 1) * dt;
-        switch_p_on_merge_lane_ = road_.MapToLane(ego_.lane, ego_.p, ego_.d, lane_before).p;
-      }
-      for (Agent& agent : agents) agent.p += agent.v * dt;
-      CheckSafety();
-    }
-    t_ += period_;
-    return calls_.back();
-  }
-
-  void RunFor(double seconds) {
-    while (t_ < seconds - 1e-9) Step();
-  }
-
-  const EgoState& ego() const { return ego_; }
-  const EgoControl& control() const { return control_; }
-  double t() const { return t_; }
-  const std::vector<CallRecord>& calls() const { return calls_; }
-  int collisions() const { return collisions_; }
-  int off_road_steps() const { return off_road_steps_; }
-  int clamps() const { return clamps_; }
-  double switch_time() const { return switch_time_; }  // NaN before the lane switch
-  double switch_p_on_merge_lane() const { return switch_p_on_merge_lane_; }
-  double ego_x() const { return EgoGlobalPose(road_, ego_, 0.0).position.x(); }
-  double AgentX(std::size_t i) const {
-    return road_.lane(agents[i].lane).Position(agents[i].p).x();
-  }
-
- private:
-  void CheckSafety() {
-    const OrientedBox ego_box =
-        BoxAt(EgoGlobalPose(road_, ego_, control_.dtheta), kEgoLength, kEgoWidth);
-    for (const Agent& agent : agents) {
-      const NonEgoState state{agent.p, agent.v, agent.lane};
-      if (BoxesOverlap(ego_box,
-                       BoxAt(NonEgoGlobalPose(road_, state), agent.length, agent.width))) {
-        ++collisions_;
-      }
-    }
-    if (CheckRoadBounds(road_, ego_, control_.dtheta, kEgoLength, kEgoWidth) !=
-        RoadBound::kInside) {
-      ++off_road_steps_;
-    }
-  }
-
-  const Road& road_;
-  double period_;
-  MpcPlanner planner_;
-  EgoState ego_;
-  EgoControl control_;
-  double t_ = 0.0;
-  std::vector<CallRecord> calls_;
-  int collisions_ = 0;
-  int off_road_steps_ = 0;
-  int clamps_ = 0;
-  double switch_time_ = std::nan("");
-  double switch_p_on_merge_lane_ = std::nan("");
+      : ClosedLoopHarness(std::make_unique<MpcPlanner>(params), road, ego,
+                          {.period_s = period}) {}
 };
 
 double Stat(const PlanResult& result, const std::string& key) {

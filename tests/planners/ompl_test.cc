@@ -18,6 +18,7 @@
 #include "planners/ompl/space_time_merge.h"
 #include "planners/registry.h"
 #include "utilities/yaml_fields.h"
+#include "tests/common/closed_loop_harness.h"
 #include "tests/common/on_ramp.h"
 
 namespace merge {
@@ -64,85 +65,20 @@ double Stat(const PlanResult& result, const std::string& key) {
   return it == result.stats.end() ? std::nan("") : it->second;
 }
 
-struct CallRecord {
-  double t = 0.0;
-  EgoState ego;
-  PlanResult result;
-};
+using CallRecord = testing::ClosedLoopCall;
 
-class ClosedLoop {
+// Closed loop of the SST planner on `road` (target lane 1) at the paper's period, generous budget.
+class ClosedLoop : public testing::ClosedLoopHarness {
  public:
   ClosedLoop(const Road& road, EgoState ego, OmplSstParams params = TestParams(),
              std::uint64_t seed = 7)
-      : road_(road), planner_(params) {
-    ego_ = ego;
-    planner_.Reset(seed, Context(road_));
-  }
-
-  std::vector<Agent> agents;
-
-  const CallRecord& Step() {
-    const Observation obs = ObserveAt(road_, t_, ego_, control_, agents, kPeriod);
-    PlanResult result = planner_.Plan(obs, Generous());
-    EXPECT_EQ(result.status, PlanStatus::kOk) << result.message;
-    const VehicleLimits limits;
-    control_.a = std::clamp(result.control.a, limits.a_min, limits.a_max);
-    control_.dtheta = std::clamp(result.control.dtheta, -limits.dtheta_max, limits.dtheta_max);
-    calls_.push_back(CallRecord{t_, ego_, std::move(result)});
-    const int substeps = static_cast<int>(std::lround(kPeriod / kSimStep));
-    for (int k = 0; k < substeps; ++k) {
-      const int lane_before = ego_.lane;
-      ego_ = StepEgo(road_, ego_, control_, kSimStep);
-      if (ego_.lane != lane_before && std::isnan(switch_p_)) {
-        switch_p_ = road_.MapToLane(ego_.lane, ego_.p, ego_.d, lane_before).p;
-      }
-      for (Agent& agent : agents) agent.p += agent.v * kSimStep;
-      CheckSafety();
-    }
-    t_ += kPeriod;
-    return calls_.back();
-  }
-
-  void RunFor(double seconds) {
-    while (t_ < seconds - 1e-9) Step();
-  }
-
-  const EgoState& ego() const { return ego_; }
-  const std::vector<CallRecord>& calls() const { return calls_; }
-  int collisions() const { return collisions_; }
-  int off_road_steps() const { return off_road_steps_; }
-  double switch_p() const { return switch_p_; }  // on the merge lane; NaN before the switch
-  double ego_x() const { return EgoGlobalPose(road_, ego_, 0.0).position.x(); }
-  double AgentX(std::size_t i) const {
-    return road_.lane(agents[i].lane).Position(agents[i].p).x();
-  }
-
- private:
-  void CheckSafety() {
-    const OrientedBox ego_box =
-        BoxAt(EgoGlobalPose(road_, ego_, control_.dtheta), kEgoLength, kEgoWidth);
-    for (const Agent& agent : agents) {
-      const NonEgoState state{agent.p, agent.v, agent.lane};
-      if (BoxesOverlap(ego_box, BoxAt(NonEgoGlobalPose(road_, state), agent.length, agent.width))) {
-        ++collisions_;
-      }
-    }
-    const bool past_end = ego_.lane == 0 && ego_.p >= road_.lane(0).length() - 1e-6;
-    if (past_end || CheckRoadBounds(road_, ego_, control_.dtheta, kEgoLength, kEgoWidth) !=
-                        RoadBound::kInside) {
-      ++off_road_steps_;
-    }
-  }
-
-  const Road& road_;
-  OmplSstPlanner planner_;
-  EgoState ego_;
-  EgoControl control_;
-  double t_ = 0.0;
-  std::vector<CallRecord> calls_;
-  int collisions_ = 0;
-  int off_road_steps_ = 0;
-  double switch_p_ = std::nan("");
+      : ClosedLoopHarness(std::make_unique<OmplSstPlanner>(params), road, ego,
+                          {.period_s = kPeriod,
+                           .seed = seed,
+                           .budget_ms = Generous().time_ms,
+                           .require_ok = true,
+                           .end_of_merge_lane_is_off_road = true}) {}
+  double switch_p() const { return switch_p_on_merge_lane(); }  // NaN before the switch
 };
 
 // A fixture for the model alone: corridor and prediction for one observation.

@@ -32,6 +32,7 @@
 #include "models/vehicle_models.h"
 #include "planners/planner.h"
 #include "planners/registry.h"
+#include "tests/common/closed_loop_harness.h"
 #include "tests/common/on_ramp.h"
 
 namespace merge {
@@ -59,46 +60,18 @@ struct Outcome {
   EgoState final_state;
 };
 
-Outcome RunClosedLoop(Planner& planner, const Road& road, EgoState ego,
-                      std::vector<Agent> agents, double duration, double budget_ms = 1000.0) {
-  ScenarioContext context;
-  context.scenario_name = "closed_loop_on_ramp";
-  context.road = &road;
-  context.target_lane = 1;
-  context.control_period = kPeriod;
-  context.ego_length = kEgoLength;
-  context.ego_width = kEgoWidth;
-  planner.Reset(7, context);
-  Outcome outcome;
-  EgoControl control;
-  const VehicleLimits limits;
-  for (double t = 0.0; t < duration - 1e-9; t += kPeriod) {
-    const PlanResult result =
-        planner.Plan(ObserveAt(road, t, ego, control, agents, kPeriod), PlanningBudget{budget_ms});
-    EXPECT_NE(result.status, PlanStatus::kError) << result.message;
-    control.a = std::clamp(result.control.a, limits.a_min, limits.a_max);
-    control.dtheta = std::clamp(result.control.dtheta, -limits.dtheta_max, limits.dtheta_max);
-    const int substeps = static_cast<int>(std::ceil(kPeriod / kSimStep - 1e-9));
-    for (int k = 0; k < substeps; ++k) {
-      ego = StepEgo(road, ego, control, kPeriod / substeps);
-      for (Agent& agent : agents) agent.p += agent.v * kPeriod / substeps;
-      const OrientedBox box = BoxAt(EgoGlobalPose(road, ego, control.dtheta), kEgoLength,
-                                    kEgoWidth);
-      for (const Agent& agent : agents) {
-        const NonEgoState state{agent.p, agent.v, agent.lane};
-        if (BoxesOverlap(box, BoxAt(NonEgoGlobalPose(road, state), agent.length, agent.width))) {
-          ++outcome.collisions;
-        }
-      }
-      if (CheckRoadBounds(road, ego, control.dtheta, kEgoLength, kEgoWidth) !=
-          RoadBound::kInside) {
-        ++outcome.off_road_steps;
-      }
-      if (ego.lane == 1) outcome.merged = true;
-    }
-  }
-  outcome.final_state = ego;
-  return outcome;
+// One closed-loop run of `planner` (the shared harness, tests/common/closed_loop_harness.h).
+Outcome DriveClosedLoop(Planner& planner, const Road& road, EgoState ego,
+                        std::vector<Agent> agents, double duration, double budget_ms = 1000.0) {
+  testing::ClosedLoopHarness loop(planner, road, ego,
+                                  {.period_s = kPeriod,
+                                   .sim_step_s = kSimStep,
+                                   .seed = 7,
+                                   .budget_ms = budget_ms,
+                                   .scenario_name = "closed_loop_on_ramp"});
+  loop.agents = std::move(agents);
+  loop.RunFor(duration);
+  return Outcome{loop.merged(), loop.collisions(), loop.off_road_steps(), loop.ego()};
 }
 
 class PlannerClosedLoopTest : public ::testing::TestWithParam<PlannerRegistration> {
@@ -121,7 +94,7 @@ TEST_P(PlannerClosedLoopTest, DensePlatoonEveryPlannerMerges) {
     p -= 4.5 + gaps[i % 7];
   }
   const std::unique_ptr<Planner> planner = Create();
-  const Outcome outcome = RunClosedLoop(*planner, road, EgoState{40.0, 0.0, 20.0, 0}, platoon,
+  const Outcome outcome = DriveClosedLoop(*planner, road, EgoState{40.0, 0.0, 20.0, 0}, platoon,
                                         14.0, BudgetMs());
   if (GetParam().type == "pomdp_abt") {  // known failure, see the file's comment
     EXPECT_TRUE(outcome.merged);
@@ -159,7 +132,7 @@ void ExpectStoppedBeforeTheEnd(const Road& road, const Outcome& outcome) {
 TEST_P(PlannerClosedLoopTest, JammedTargetLaneEveryPlannerStopsBeforeTheLanesEnd) {
   const Road road = OnRamp();
   const std::unique_ptr<Planner> planner = Create();
-  ExpectStoppedBeforeTheEnd(road, RunClosedLoop(*planner, road, EgoState{40.0, 0.0, 20.0, 0},
+  ExpectStoppedBeforeTheEnd(road, DriveClosedLoop(*planner, road, EgoState{40.0, 0.0, 20.0, 0},
                                                 JammedQueue(road), 30.0, BudgetMs()));
 }
 
@@ -172,7 +145,7 @@ TEST(PomdpAbtClosedLoopTest, JammedTargetLaneStopsBeforeTheLanesEndWithSmallerSe
     const std::unique_ptr<Planner> planner =
         CreatePlanner("pomdp_abt", yaml::RawNode{params, "test.yaml", "params", 1});
     // The episode count alone ends each search (no budget cut, so the run is deterministic).
-    ExpectStoppedBeforeTheEnd(road, RunClosedLoop(*planner, road, EgoState{40.0, 0.0, 20.0, 0},
+    ExpectStoppedBeforeTheEnd(road, DriveClosedLoop(*planner, road, EgoState{40.0, 0.0, 20.0, 0},
                                                   JammedQueue(road), 30.0, 1e6));
   }
 }
