@@ -22,7 +22,6 @@ namespace config_internal {
 // ---- Sweepable settings -------------------------------------------------------------------------
 namespace {
 
-
 const std::vector<SettingSpec>& Settings() {
   static const std::vector<SettingSpec> kSettings = {
       {"control_period_s", 0.0, 1e9, true, "a positive number"},

@@ -32,10 +32,10 @@ struct ClosedLoopCall {
 };
 
 struct ClosedLoopOptions {
-  double period_s = 1.0;          ///< control period [s]
-  double sim_step_s = 0.04;       ///< integration step (25 Hz, the recordings' frame period) [s]
-  std::uint64_t seed = 1;         ///< the planner's Reset seed
-  double budget_ms = -1.0;        ///< per call; < 0: 1000 x period_s
+  double period_s = 1.0;     ///< control period [s]
+  double sim_step_s = 0.04;  ///< integration step (25 Hz, the recordings' frame period) [s]
+  std::uint64_t seed = 1;    ///< the planner's Reset seed
+  double budget_ms = -1.0;   ///< per call; < 0: 1000 x period_s
   int target_lane = 1;
   std::string scenario_name = "on_ramp";
   /// Every call must return kOk (else only kError fails the test: a call over its budget on a
@@ -134,8 +134,7 @@ class ClosedLoopHarness {
         BoxAt(EgoGlobalPose(road_, ego_, control_.dtheta), kEgoLength, kEgoWidth);
     for (const Agent& agent : agents) {
       const NonEgoState state{agent.p, agent.v, agent.lane};
-      if (BoxesOverlap(ego_box,
-                       BoxAt(NonEgoGlobalPose(road_, state), agent.length, agent.width))) {
+      if (BoxesOverlap(ego_box, BoxAt(NonEgoGlobalPose(road_, state), agent.length, agent.width))) {
         ++collisions_;
       }
     }

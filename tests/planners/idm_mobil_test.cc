@@ -16,9 +16,9 @@
 #include "models/collision.h"
 #include "models/vehicle_models.h"
 #include "planners/registry.h"
-#include "utilities/yaml_fields.h"
 #include "tests/common/closed_loop_harness.h"
 #include "tests/common/on_ramp.h"
+#include "utilities/yaml_fields.h"
 
 namespace merge {
 namespace {
@@ -34,7 +34,6 @@ using testing::kTaper;
 using testing::kTargetStartX;
 using testing::ObserveAt;
 using testing::OnRamp;
-
 
 using CallRecord = testing::ClosedLoopCall;
 

@@ -19,9 +19,9 @@
 #include "models/vehicle_models.h"
 #include "planners/mpc/mpc_problem.h"
 #include "planners/registry.h"
-#include "utilities/yaml_fields.h"
 #include "tests/common/closed_loop_harness.h"
 #include "tests/common/on_ramp.h"
+#include "utilities/yaml_fields.h"
 
 namespace merge {
 namespace {
@@ -38,15 +38,13 @@ using testing::kTargetStartX;
 using testing::ObserveAt;
 using testing::OnRamp;
 
-
 using CallRecord = testing::ClosedLoopCall;
 
 // Closed loop of the MPC on `road` (target lane 1), zero-order hold of the controls.
 class ClosedLoop : public testing::ClosedLoopHarness {
  public:
   ClosedLoop(const Road& road, EgoState ego, double period, MpcParams params = {})
-      : ClosedLoopHarness(std::make_unique<MpcPlanner>(params), road, ego,
-                          {.period_s = period}) {}
+      : ClosedLoopHarness(std::make_unique<MpcPlanner>(params), road, ego, {.period_s = period}) {}
 };
 
 double Stat(const PlanResult& result, const std::string& key) {

@@ -17,9 +17,9 @@
 #include "planners/ompl/ompl_sst_planner.h"
 #include "planners/ompl/space_time_merge.h"
 #include "planners/registry.h"
-#include "utilities/yaml_fields.h"
 #include "tests/common/closed_loop_harness.h"
 #include "tests/common/on_ramp.h"
+#include "utilities/yaml_fields.h"
 
 namespace merge {
 namespace {

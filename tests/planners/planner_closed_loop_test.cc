@@ -61,8 +61,8 @@ struct Outcome {
 };
 
 // One closed-loop run of `planner` (the shared harness, tests/common/closed_loop_harness.h).
-Outcome DriveClosedLoop(Planner& planner, const Road& road, EgoState ego,
-                        std::vector<Agent> agents, double duration, double budget_ms = 1000.0) {
+Outcome DriveClosedLoop(Planner& planner, const Road& road, EgoState ego, std::vector<Agent> agents,
+                        double duration, double budget_ms = 1000.0) {
   testing::ClosedLoopHarness loop(planner, road, ego,
                                   {.period_s = kPeriod,
                                    .sim_step_s = kSimStep,
@@ -94,8 +94,8 @@ TEST_P(PlannerClosedLoopTest, DensePlatoonEveryPlannerMerges) {
     p -= 4.5 + gaps[i % 7];
   }
   const std::unique_ptr<Planner> planner = Create();
-  const Outcome outcome = DriveClosedLoop(*planner, road, EgoState{40.0, 0.0, 20.0, 0}, platoon,
-                                        14.0, BudgetMs());
+  const Outcome outcome =
+      DriveClosedLoop(*planner, road, EgoState{40.0, 0.0, 20.0, 0}, platoon, 14.0, BudgetMs());
   if (GetParam().type == "pomdp_abt") {  // known failure, see the file's comment
     EXPECT_TRUE(outcome.merged);
     EXPECT_GT(outcome.collisions, 0)
@@ -133,7 +133,7 @@ TEST_P(PlannerClosedLoopTest, JammedTargetLaneEveryPlannerStopsBeforeTheLanesEnd
   const Road road = OnRamp();
   const std::unique_ptr<Planner> planner = Create();
   ExpectStoppedBeforeTheEnd(road, DriveClosedLoop(*planner, road, EgoState{40.0, 0.0, 20.0, 0},
-                                                JammedQueue(road), 30.0, BudgetMs()));
+                                                  JammedQueue(road), 30.0, BudgetMs()));
 }
 
 TEST(PomdpAbtClosedLoopTest, JammedTargetLaneStopsBeforeTheLanesEndWithSmallerSearches) {
@@ -146,7 +146,7 @@ TEST(PomdpAbtClosedLoopTest, JammedTargetLaneStopsBeforeTheLanesEndWithSmallerSe
         CreatePlanner("pomdp_abt", yaml::RawNode{params, "test.yaml", "params", 1});
     // The episode count alone ends each search (no budget cut, so the run is deterministic).
     ExpectStoppedBeforeTheEnd(road, DriveClosedLoop(*planner, road, EgoState{40.0, 0.0, 20.0, 0},
-                                                  JammedQueue(road), 30.0, 1e6));
+                                                    JammedQueue(road), 30.0, 1e6));
   }
 }
 
