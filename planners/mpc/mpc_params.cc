@@ -22,9 +22,9 @@ bool Fail(std::string* error, const std::string& message) {
 bool MpcParams::IsValid(std::string* error) const {
   const auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
   const auto non_negative = [](double v) { return std::isfinite(v) && v >= 0.0; };
-  if (!positive(horizon)) return Fail(error, "MpcParams: horizon_s must be > 0");
-  if (!positive(knot)) return Fail(error, "MpcParams: knot_s must be > 0");
-  if (knot > horizon) return Fail(error, "MpcParams: knot_s must not exceed horizon_s");
+  if (!positive(horizon_s)) return Fail(error, "MpcParams: horizon_s must be > 0");
+  if (!positive(knot_s)) return Fail(error, "MpcParams: knot_s must be > 0");
+  if (knot_s > horizon_s) return Fail(error, "MpcParams: knot_s must not exceed horizon_s");
   if (substeps < 1 || substeps > 20) {
     return Fail(error, "MpcParams: integration_substeps must be in [1, 20]");
   }

@@ -72,19 +72,19 @@ CallSetup MakeCallSetup(const Observation& observation, double context_period,
 // a sliver at the end lengthens the last knot) and the integration steps within them.
 void BuildKnotsAndSteps(const MpcParams& params, double period, MpcProblem* problem_out) {
   MpcProblem& problem = *problem_out;
-  const double first = std::max(params.knot, period);
-  problem.knot_durations.push_back(std::min(first, params.horizon));
+  const double first = std::max(params.knot_s, period);
+  problem.knot_durations.push_back(std::min(first, params.horizon_s));
   double t = problem.knot_durations.back();
-  while (t < params.horizon - 1e-9) {
-    const double tau = std::min(params.knot, params.horizon - t);
-    if (tau < 0.25 * params.knot) {  // a sliver: lengthen the last knot instead
+  while (t < params.horizon_s - 1e-9) {
+    const double tau = std::min(params.knot_s, params.horizon_s - t);
+    if (tau < 0.25 * params.knot_s) {  // a sliver: lengthen the last knot instead
       problem.knot_durations.back() += tau;
     } else {
       problem.knot_durations.push_back(tau);
     }
     t += tau;
   }
-  const double dt_nominal = params.knot / params.substeps;
+  const double dt_nominal = params.knot_s / params.substeps;
   double t_end = 0.0;
   for (int j = 0; j < problem.num_knots(); ++j) {
     const double tau = problem.knot_durations[j];

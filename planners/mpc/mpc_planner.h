@@ -92,9 +92,9 @@ enum class MpcPrediction {
 /// (keys r_*); those marked "ours" have no counterpart in the paper.
 struct MpcParams {
   // ---- Horizon.
-  double horizon = 8.0;   ///< [s], key horizon_s
-  double knot = 0.5;      ///< knot spacing [s], key knot_s; the first knot lasts
-                          ///< max(knot, control period) so that it is what the simulator holds
+  double horizon_s = 8.0;  ///< [s], key horizon_s
+  double knot_s = 0.5;     ///< knot spacing [s], key knot_s; the first knot lasts
+                           ///< max(knot_s, control period) so that it is what the simulator holds
   int substeps = 1;       ///< integration steps per knot, key integration_substeps (the
                           ///< speed is integrated exactly within a step; finer steps mainly
                           ///< sample the collision penalties more densely)
@@ -154,8 +154,8 @@ struct MpcParams {
 
   template <typename Archive>
   void Serialize(Archive* a) {
-    a->Visit("horizon_s", &horizon, yaml::Positive());
-    a->Visit("knot_s", &knot, yaml::Positive());
+    a->Visit("horizon_s", &horizon_s, yaml::Positive());
+    a->Visit("knot_s", &knot_s, yaml::Positive());
     a->Visit("integration_substeps", &substeps, yaml::InRange{1, 20});
     a->Visit("v_des_mps", &v_des, yaml::Positive());
     a->Visit("r_acc", &r_acc, yaml::NonNegative());

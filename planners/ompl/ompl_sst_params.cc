@@ -19,8 +19,8 @@ bool OmplSstParams::IsValid(std::string* error) const {
   const auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
   const auto non_negative = [](double v) { return std::isfinite(v) && v >= 0.0; };
   const SpaceTimeMergeParams& m = model;
-  if (!positive(m.horizon)) return Fail(error, "horizon_s must be > 0");
-  if (!positive(m.min_plan_duration) || m.min_plan_duration >= m.horizon) {
+  if (!positive(m.horizon_s)) return Fail(error, "horizon_s must be > 0");
+  if (!positive(m.min_plan_duration) || m.min_plan_duration >= m.horizon_s) {
     return Fail(error, "min_plan_duration_s must be > 0 and < horizon_s");
   }
   if (!positive(m.check_step)) return Fail(error, "check_step_s must be > 0");

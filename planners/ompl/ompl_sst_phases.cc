@@ -79,9 +79,9 @@ TimeGrid MakeTimeGrid(const SpaceTimeMergeParams& model, double max_motion_durat
   grid.max_periods = std::max(1, static_cast<int>(std::lround(max_motion_duration / period)));
   grid.prediction_steps =
       static_cast<int>(std::ceil(
-          (model.horizon + grid.max_periods * period + model.terminal_check) / grid.check)) +
+          (model.horizon_s + grid.max_periods * period + model.terminal_check) / grid.check)) +
       1;
-  grid.t_end = model.horizon + grid.max_periods * period;
+  grid.t_end = model.horizon_s + grid.max_periods * period;
   return grid;
 }
 
@@ -158,7 +158,7 @@ std::optional<Replay> WarmStart(const CallContext& call,
   Replay replay = ReplayPlan(problem, call.start, plan, period, /*stop_at_goal=*/false);
   while (replay.complete && !replay.goal) {
     const SpaceTimeState end = replay.states.back();
-    if (end.t + period > model.horizon + 1e-9 || std::abs(end.dtheta) > model.max_dtheta_change) {
+    if (end.t + period > model.horizon_s + 1e-9 || std::abs(end.dtheta) > model.max_dtheta_change) {
       break;
     }
     const PlanMotion tail{0.0, -end.dtheta, 1};
@@ -192,7 +192,7 @@ std::vector<Replay> RuleSeeds(const CallContext& call, const PolicyView& view, i
     stay.merge = false;
     proposals.push_back(stay);
   }
-  const RolloutParams rollout_params{call.model.horizon, period, period};
+  const RolloutParams rollout_params{call.model.horizon_s, period, period};
   std::vector<std::vector<PlanMotion>> plans;
   for (const MergeProposal& proposal : proposals) {
     const RolloutResult rollout = RolloutMerge(scene, view.policy, proposal, MergePolicyState{},
@@ -250,7 +250,7 @@ Reach SearchReach(const CallContext& call) {
   reach.a_max = limits.a_max;
   reach.v_max = std::max(model.v_max, start.v);
   reach.dtheta_max = limits.dtheta_max;
-  reach.horizon = model.horizon;
+  reach.horizon = model.horizon_s;
   const double p_hi = start.p + reach.PHigh(t_end);
   const double edge = corridor.OuterEdge(start.p - ego.length, p_hi + ego.length);
   const double far = (corridor.ramp_side() == Side::kLeft ? -0.5 : 0.5) *

@@ -125,7 +125,7 @@ struct OmplSstParams {
 
   template <typename Archive>
   void Serialize(Archive* a) {
-    a->Visit("horizon_s", &model.horizon, yaml::Positive());
+    a->Visit("horizon_s", &model.horizon_s, yaml::Positive());
     a->Visit("min_plan_duration_s", &model.min_plan_duration, yaml::Positive());
     a->Visit("check_step_s", &model.check_step, yaml::Positive());
     a->Visit("integration_step_s", &model.integration_step, yaml::Positive());

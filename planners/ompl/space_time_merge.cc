@@ -324,7 +324,7 @@ bool SpaceTimeMergeProblem::Collides(const SpaceTimeState& state, int k) const {
 }
 
 bool SpaceTimeMergeProblem::IsValid(const SpaceTimeState& state) const {
-  if (!(state.t <= params_.horizon + 1e-6)) return false;  // also rejects NaN and inf
+  if (!(state.t <= params_.horizon_s + 1e-6)) return false;  // also rejects NaN and inf
   const int k = StepIndex(state.t);
   if (k <= 0) return true;
   if (!corridor_->Inside(state.p, state.d, state.dtheta, ego_length_, ego_width_)) return false;

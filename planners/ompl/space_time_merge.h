@@ -42,7 +42,7 @@ enum class TrafficPrediction {
 
 /// Parameters of the problem (the planner's YAML exposes them, see ompl_sst_planner.h).
 struct SpaceTimeMergeParams {
-  double horizon = 10.0;                ///< longest plan [s]
+  double horizon_s = 10.0;              ///< longest plan [s], key horizon_s
   double min_plan_duration = 3.0;       ///< a plan reaches the goal no earlier than this [s]
   double check_step = 0.2;              ///< validity checks along a motion every this long [s]
   double integration_step = 0.04;       ///< Euler step of the ego model (the simulator's 25 Hz) [s]

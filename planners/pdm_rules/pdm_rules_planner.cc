@@ -35,8 +35,8 @@ bool PdmRulesParams::IsValid(std::string* error) const {
   };
   std::string why;
   if (!policy.IsValid(&why)) return fail(why);
-  if (!(std::isfinite(horizon) && horizon > 0.0)) return fail("horizon_s must be > 0");
-  if (!(std::isfinite(step) && step > 0.0 && step < horizon)) {
+  if (!(std::isfinite(horizon_s) && horizon_s > 0.0)) return fail("horizon_s must be > 0");
+  if (!(std::isfinite(step_s) && step_s > 0.0 && step_s < horizon_s)) {
     return fail("step_s must be > 0 and < horizon_s");
   }
   if (max_gaps < 1 || max_gaps > 10) return fail("max_gaps must be in [1, 10]");
@@ -122,9 +122,9 @@ PlanResult PdmRulesPlanner::DoPlan(const Observation& given, const PlanningBudge
 
   // ---- Rollouts and scores.
   RolloutParams rollout;
-  rollout.horizon = params_.horizon;
-  rollout.step = params_.step;
-  rollout.decision_period = params_.step;
+  rollout.horizon = params_.horizon_s;
+  rollout.step = params_.step_s;
+  rollout.decision_period = params_.step_s;
   double best_progress = 1e-3;
   for (Candidate& candidate : candidates) {
     candidate.rollout = RolloutMerge(scene, policy, candidate.proposal, state_, policy_ego,

@@ -42,8 +42,8 @@ namespace merge {
 
 struct PdmRulesParams {
   MergePolicyParams policy;  ///< key policy (merge_policy.h's keys)
-  double horizon = 8.0;      ///< rollout length [s], key horizon_s
-  double step = 0.2;         ///< rollout step and decision period [s], key step_s
+  double horizon_s = 8.0;    ///< rollout length [s], key horizon_s
+  double step_s = 0.2;       ///< rollout step and decision period [s], key step_s
   int max_gaps = 2;          ///< gaps proposed besides the policy's own choice, key max_gaps
   std::vector<double> speed_offsets = {-2.0, 0.0, 2.0};     ///< [m/s], key speed_offsets_mps
   std::vector<double> acceptance_scales = {0.8, 1.0, 1.25};  ///< [-], key acceptance_scales
@@ -56,8 +56,8 @@ struct PdmRulesParams {
   template <typename Archive>
   void Serialize(Archive* a) {
     a->Visit("policy", &policy);
-    a->Visit("horizon_s", &horizon, yaml::Positive());
-    a->Visit("step_s", &step, yaml::Positive());
+    a->Visit("horizon_s", &horizon_s, yaml::Positive());
+    a->Visit("step_s", &step_s, yaml::Positive());
     a->Visit("max_gaps", &max_gaps, yaml::InRange{1, 10});
     a->Visit("speed_offsets_mps", &speed_offsets);
     a->Visit("acceptance_scales", &acceptance_scales);

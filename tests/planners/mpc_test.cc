@@ -195,15 +195,15 @@ TEST(MpcParamsTest, DefaultsAreThePapersWeightsAndValid) {
   EXPECT_EQ(params.r_end, 10000.0);
   EXPECT_EQ(params.r_dist, 500.0);
   EXPECT_EQ(params.v_des, 27.8);
-  EXPECT_EQ(params.horizon, 8.0);
-  EXPECT_EQ(params.knot, 0.5);
+  EXPECT_EQ(params.horizon_s, 8.0);
+  EXPECT_EQ(params.knot_s, 0.5);
 }
 
 TEST(MpcParamsTest, ReadsParamsStrictly) {
   const MpcParams read = yaml::LoadYamlString<MpcParams>(
       "horizon_s: 6\nknot_s: 0.25\nprediction: idm\ndtheta_max_deg: 3\nmax_gaps: 2\n");
-  EXPECT_EQ(read.horizon, 6.0);
-  EXPECT_EQ(read.knot, 0.25);
+  EXPECT_EQ(read.horizon_s, 6.0);
+  EXPECT_EQ(read.knot_s, 0.25);
   EXPECT_EQ(read.prediction, MpcPrediction::kIdm);
   EXPECT_NEAR(read.dtheta_max, 3.0 * kPi / 180.0, 1e-12);
   EXPECT_EQ(read.max_gaps, 2);
@@ -211,7 +211,7 @@ TEST(MpcParamsTest, ReadsParamsStrictly) {
   EXPECT_THROW(yaml::LoadYamlString<MpcParams>("prediction: magic\n"), yaml::YamlError);
   EXPECT_THROW(yaml::LoadYamlString<MpcParams>("knot_s: -1\n"), yaml::YamlError);
   MpcParams bad;
-  bad.knot = 10.0;  // longer than the horizon
+  bad.knot_s = 10.0;  // longer than the horizon
   EXPECT_FALSE(bad.IsValid());
   EXPECT_THROW(MpcPlanner{bad}, std::invalid_argument);
 }

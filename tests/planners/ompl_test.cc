@@ -129,7 +129,7 @@ TEST(OmplSstParamsTest, DefaultsAreValidAndYamlIsReadStrictly) {
   EXPECT_THROW(yaml::LoadYamlString<OmplSstParams>("seed_policy: {tau: 1.0}\n", "params.yaml"),
                yaml::YamlError);
   OmplSstParams bad;
-  bad.model.min_plan_duration = bad.model.horizon;
+  bad.model.min_plan_duration = bad.model.horizon_s;
   std::string error;
   EXPECT_FALSE(bad.IsValid(&error));
   EXPECT_NE(error.find("min_plan_duration_s"), std::string::npos);
@@ -355,7 +355,7 @@ TEST(OmplSstClosedLoopTest, FallsBackToTheSafestPlanInLaneWhenTheTargetLaneIsBlo
   EXPECT_EQ(Stat(first.result, "plan_source"), 2.0);  // no warm start yet: a rule seed
   // Valid over the whole horizon, and gentle braking after it stays clear for the terminal check.
   const SpaceTimeMergeParams model;
-  EXPECT_GE(Stat(first.result, "fallback_safe_s"), model.horizon + model.terminal_check - 1e-9);
+  EXPECT_GE(Stat(first.result, "fallback_safe_s"), model.horizon_s + model.terminal_check - 1e-9);
   EXPECT_EQ(first.result.control.dtheta, 0.0);  // centred: keeps the lane
   EXPECT_FALSE(first.result.predicted_trajectory.empty());
   loop.RunFor(30.0);
