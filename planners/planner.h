@@ -8,6 +8,7 @@
 #include <limits>
 #include <map>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "simulation/observation.h"
@@ -97,6 +98,15 @@ class Planner {
 
   /// The registry type name, e.g. "idm_mobil".
   virtual std::string type() const = 0;
+
+  /// The keys this planner's PlanResult::stats may hold, each named once here. An entry ending in
+  /// '*' names a family by its prefix ("candidate*": candidate0_cost, candidate1_gap, ...). The
+  /// conformance suite fails a planner that reports a key it does not declare, and tests read
+  /// stats through a helper that fails for an undeclared key: a mistyped key is an error, not a
+  /// silent NaN. A planner without stats declares none.
+  virtual std::vector<std::string> StatKeys() const { return {}; }
+  /// Whether `key` is one of StatKeys() or of a family there.
+  bool DeclaresStat(std::string_view key) const;
 
   /// The planner's own per-call wall-clock limit [ms] where its parameters set one (pomdp_abt's
   /// solver.time_budget_ms); +inf when it has none. A call is held to the smaller of this and the

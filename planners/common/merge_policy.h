@@ -181,6 +181,26 @@ EgoControl DecideMerge(const MergeScene& scene, const MergePolicyParams& params,
                        double period, const VehicleLimits& limits, MergePolicyState* state,
                        std::map<std::string, double>* stats = nullptr);
 
+/// The keys DecideMerge adds to *stats, for the StatKeys() of the planners that report them.
+inline const std::vector<std::string>& MergePolicyStatKeys() {
+  static const std::vector<std::string> keys = {"a_align_mps2",
+                                                "a_idm_mps2",
+                                                "aborts",
+                                                "changing_lane",
+                                                "end_gap_m",
+                                                "gap_accepted",
+                                                "gap_rank",
+                                                "gap_time_s",
+                                                "lateral_error_m",
+                                                "leader_gap_m",
+                                                "leader_speed_mps",
+                                                "relax_tau_s",
+                                                "target_follower_gap_m",
+                                                "target_leader_gap_m",
+                                                "urgency"};
+  return keys;
+}
+
 /// The gaps of the scene that the policy could align with from `ego` at time t of the scene's
 /// prediction, with their earliest alignment time after t [s] (finite only), earliest first.
 struct ReachableGap {

@@ -42,6 +42,11 @@ class IdmMobilPlanner : public Planner {
   explicit IdmMobilPlanner(IdmMobilParams params = {});
 
   std::string type() const override { return "idm_mobil"; }
+  std::vector<std::string> StatKeys() const override {
+    std::vector<std::string> keys = MergePolicyStatKeys();
+    keys.push_back("reachable_gaps");
+    return keys;
+  }
   const IdmMobilParams& params() const { return params_; }
 
  protected:

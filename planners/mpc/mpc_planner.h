@@ -204,6 +204,13 @@ class MpcPlanner : public Planner {
   ~MpcPlanner() override;
 
   std::string type() const override { return "mpc"; }
+  std::vector<std::string> StatKeys() const override {
+    return {"chosen_gap",       "collision_free",  "evaluation_ms",    "final_cost",
+            "first_conflict_s", "gap_follower_id", "gap_leader_id",    "gaps",
+            "initial_cost",     "iterations",      "iterations_total", "jacobian_evaluations",
+            "linear_solver_ms", "obstacle_pairs",  "solve_capped",     "solve_ms",
+            "target_d_m",       "urgency",         "warm_started",     "candidate*"};
+  }
   const MpcParams& params() const { return params_; }
 
  protected:

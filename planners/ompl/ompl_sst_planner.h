@@ -196,6 +196,13 @@ class OmplSstPlanner : public Planner {
   ~OmplSstPlanner() override;
 
   std::string type() const override { return "ompl_sst"; }
+  std::vector<std::string> StatKeys() const override {
+    return {"failure_rate",     "fallback",        "fallback_safe_s", "merge_lane_end_m",
+            "nodes_sampled",    "plan_duration_s", "plan_found",      "plan_segments",
+            "plan_source",      "propagations",    "reachable_gaps",  "rule_seeds",
+            "rule_seeds_valid", "solution_cost",   "solution_found",  "sst_cost",
+            "start_invalid",    "time_limited",    "urgency",         "warm_start_used"};
+  }
   const OmplSstParams& params() const { return params_; }
 
  protected:

@@ -81,6 +81,14 @@ class PdmRulesPlanner : public Planner {
   /// Throws std::invalid_argument if !params.IsValid().
   explicit PdmRulesPlanner(PdmRulesParams params = {});
   std::string type() const override { return "pdm_rules"; }
+  std::vector<std::string> StatKeys() const override {
+    std::vector<std::string> keys = MergePolicyStatKeys();
+    keys.insert(keys.end(),
+                {"chosen_acceptance_scale", "chosen_gap_rank", "chosen_merge", "chosen_merges",
+                 "chosen_progress_m", "chosen_score", "chosen_speed_offset_mps", "chosen_ttc_s",
+                 "feasible_proposals", "proposals", "score_ms"});
+    return keys;
+  }
   const PdmRulesParams& params() const { return params_; }
 
  protected:

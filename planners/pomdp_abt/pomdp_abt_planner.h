@@ -73,6 +73,34 @@ class PomdpAbtPlanner : public Planner {
   ~PomdpAbtPlanner() override;
 
   std::string type() const override { return "pomdp_abt"; }
+  std::vector<std::string> StatKeys() const override {
+    return {"action",
+            "action_value",
+            "action_visits",
+            "belief_rebuilds",
+            "belief_rebuilt",
+            "depleted",
+            "depletions",
+            "ego_prediction_error_m",
+            "episodes",
+            "model_steps",
+            "observation_in_tree",
+            "particles_from_measurement",
+            "particles_kept",
+            "particles_replenished",
+            "rebuild_reason",
+            "reused_episodes",
+            "root_particles",
+            "solver_ms",
+            "stop_by_time",
+            "threads",
+            "tree_action_nodes",
+            "tree_belief_nodes",
+            "tree_entries",
+            "update_ms",
+            "update_stopped_by_time",
+            "vehicles"};
+  }
   /// solver.time_budget_ms where set (the call, belief update included, is held to it).
   double OwnBudgetMs() const override;
   const PomdpAbtParams& params() const { return params_; }

@@ -84,6 +84,9 @@ class PythonPlanner final : public Planner {
   }
 
   std::string type() const override { return "python"; }
+  // gil_wait_ms, and whatever the Python planner's plan() returns as its stats: the Python API
+  // names them in the returned dict, not up front.
+  std::vector<std::string> StatKeys() const override { return {"gil_wait_ms", "*"}; }
 
  protected:
   void DoReset(std::uint64_t seed, const ScenarioContext& context) override {

@@ -18,6 +18,7 @@
 #include "planners/registry.h"
 #include "tests/common/closed_loop_harness.h"
 #include "tests/common/on_ramp.h"
+#include "tests/common/planner_stats.h"
 #include "utilities/yaml_fields.h"
 
 namespace merge {
@@ -45,9 +46,10 @@ class ClosedLoop : public testing::ClosedLoopHarness {
                           {.period_s = period}) {}
 };
 
+// The stat `key` of `result` (NaN if not reported); fails for a key IdmMobilPlanner does not
+// declare.
 double Stat(const PlanResult& result, const std::string& key) {
-  const auto it = result.stats.find(key);
-  return it == result.stats.end() ? std::nan("") : it->second;
+  return testing::StatOf<IdmMobilPlanner>(result, key);
 }
 double Stat(const CallRecord& call, const std::string& key) { return Stat(call.result, key); }
 

@@ -21,6 +21,7 @@
 #include "planners/registry.h"
 #include "tests/common/closed_loop_harness.h"
 #include "tests/common/on_ramp.h"
+#include "tests/common/planner_stats.h"
 #include "utilities/yaml_fields.h"
 
 namespace merge {
@@ -47,9 +48,9 @@ class ClosedLoop : public testing::ClosedLoopHarness {
       : ClosedLoopHarness(std::make_unique<MpcPlanner>(params), road, ego, {.period_s = period}) {}
 };
 
+// The stat `key` of `result` (NaN if not reported); fails for a key MpcPlanner does not declare.
 double Stat(const PlanResult& result, const std::string& key) {
-  const auto it = result.stats.find(key);
-  return it == result.stats.end() ? std::nan("") : it->second;
+  return testing::StatOf<MpcPlanner>(result, key);
 }
 
 // ---------------------------------------------------------------- the cost's gradient

@@ -19,6 +19,7 @@
 #include "planners/registry.h"
 #include "tests/common/closed_loop_harness.h"
 #include "tests/common/on_ramp.h"
+#include "tests/common/planner_stats.h"
 #include "utilities/yaml_fields.h"
 
 namespace merge {
@@ -60,9 +61,10 @@ OmplSstParams TestParams() {
 // A generous budget: the iteration cap, not the clock, ends every search.
 PlanningBudget Generous() { return PlanningBudget{60000.0}; }
 
+// The stat `key` of `result` (NaN if not reported); fails for a key OmplSstPlanner does not
+// declare.
 double Stat(const PlanResult& result, const std::string& key) {
-  const auto it = result.stats.find(key);
-  return it == result.stats.end() ? std::nan("") : it->second;
+  return testing::StatOf<OmplSstPlanner>(result, key);
 }
 
 using CallRecord = testing::ClosedLoopCall;

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <memory>
 #include <ostream>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -191,6 +192,29 @@ TEST_P(PlannerConformanceTest, TwoInstancesWithTheSameSeedGiveTheSameControls) {
   a->Reset(kSeed, Context(road_));
   b->Reset(kSeed, Context(road_));
   ExpectSameControls(PlanSequence(*a, sequence_), PlanSequence(*b, sequence_));
+}
+
+// Every stat key a planner reports is one it declares (Planner::StatKeys), each declared once:
+// the tables, the plan traces and the tests read stats by these names.
+TEST_P(PlannerConformanceTest, ReportsOnlyTheStatKeysItDeclares) {
+  const std::unique_ptr<Planner> planner = Create();
+  ASSERT_NE(planner, nullptr);
+  const std::vector<std::string> declared = planner->StatKeys();
+  const std::set<std::string> unique(declared.begin(), declared.end());
+  EXPECT_EQ(unique.size(), declared.size()) << "a stat key is declared twice";
+  for (const std::string& key : declared) EXPECT_FALSE(key.empty());
+  planner->Reset(kSeed, Context(road_));
+  std::set<std::string> reported;
+  for (const Observation& observation : sequence_) {
+    for (const auto& [key, value] : planner->Plan(observation, GenerousBudget()).stats) {
+      reported.insert(key);
+    }
+  }
+  for (const std::string& key : reported) {
+    EXPECT_TRUE(planner->DeclaresStat(key))
+        << GetParam().type << " reports the stat '" << key << "' but does not declare it";
+  }
+  EXPECT_FALSE(planner->DeclaresStat("no_such_stat_key") && !unique.count("*"));
 }
 
 INSTANTIATE_TEST_SUITE_P(Registry, PlannerConformanceTest,

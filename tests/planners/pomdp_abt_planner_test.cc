@@ -14,8 +14,9 @@
 #include "planners/registry.h"
 #include "scenarios/scenario.h"
 #include "simulation/simulator.h"
-#include "utilities/yaml_fields.h"
 #include "tests/common/on_ramp.h"
+#include "tests/common/planner_stats.h"
+#include "utilities/yaml_fields.h"
 
 namespace merge {
 namespace {
@@ -89,10 +90,11 @@ PomdpAbtParams Small() {
   return params;
 }
 
+// The stat `key` of `result`; fails for a key PomdpAbtPlanner does not declare or this call did not
+// report.
 double Stat(const PlanResult& result, const std::string& key) {
-  const auto it = result.stats.find(key);
-  EXPECT_NE(it, result.stats.end()) << key;
-  return it == result.stats.end() ? std::nan("") : it->second;
+  EXPECT_TRUE(result.stats.count(key)) << key;
+  return testing::StatOf<PomdpAbtPlanner>(result, key);
 }
 
 TEST(PomdpAbtPlannerTest, ReusesTheTreeAndRebuildsWhenTheVehicleSetChanges) {
