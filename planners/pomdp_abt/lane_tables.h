@@ -7,7 +7,7 @@
 //    onto nu at every Lane::kTableStep, from which the paper's lane mapping
 //    (p', d') = (epsilon_nu, d_nu)(lambda_mu(p, d)) is evaluated by two Gauss-Newton steps on nu's
 //    lookup tables (Lane::PositionFast / HeadingFast). On highway geometry this agrees with the
-//    exact Road::MapToLane to well below a millimetre (tests/planners/pomdp_abt_model_test.cc).
+//    exact Road::MapToLane to well below a millimetre (tests/planners/merging_model_test.cc).
 
 #include <cstdint>
 #include <vector>
