@@ -17,6 +17,7 @@
 
 #include "experiments/experiment_config.h"
 #include "experiments/runner.h"
+#include "planners/registry.h"
 #include "recordings/exid/exid_recording.h"
 #include "recordings/lanelet2/lanelet2_map.h"
 #include "tests/experiments/experiments_test_util.h"
@@ -123,6 +124,19 @@ TEST(BadConfigTest, EveryCorpusConfigIsIndexed) {
   for (const auto& entry : fs::directory_iterator(kCorpus / "experiments")) {
     const std::string file = "experiments/" + entry.path().filename().string();
     EXPECT_TRUE(indexed.count(file)) << file << " is not in expected.yaml";
+  }
+}
+
+// Every planner type with parameters of its own has a case whose params its IsValid rejects
+// (ReadPlannerParams reports it at the params' file and line): a new planner gets one too.
+TEST(BadConfigTest, EveryPlannerTypeHasAnInvalidParamsCase) {
+  std::set<std::string> files;
+  for (const Case& c : Cases()) files.insert(c.file);
+  for (const PlannerRegistration& registration : RegisteredPlanners()) {
+    if (registration.type == "python") continue;  // its params are a module and a class
+    EXPECT_TRUE(files.count("experiments/invalid_params_" + registration.type + ".yaml"))
+        << registration.type << " has no tests/bad_inputs/experiments/invalid_params_"
+        << registration.type << ".yaml";
   }
 }
 
