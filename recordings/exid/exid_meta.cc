@@ -16,16 +16,12 @@ namespace merge {
 namespace fs = std::filesystem;
 
 using csv::CsvCursor;
-using csv::FileName;
 using csv::MappedFile;
 using csv::ParseDoubleCell;
 using csv::ParseIntCell;
-using csv::ParseListCell;
 using csv::ParseSizeCell;
 using csv::Quote;
 using csv::Trim;
-using csv::TryParseDouble;
-using csv::TryParseInteger;
 
 namespace exid_internal {
 

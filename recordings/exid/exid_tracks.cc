@@ -30,8 +30,6 @@ using csv::ParseListCell;
 using csv::ParseSizeCell;
 using csv::Quote;
 using csv::Trim;
-using csv::TryParseDouble;
-using csv::TryParseInteger;
 using exid_internal::ParseTracksMetaWithLines;
 using exid_internal::TracksMetaWithLines;
 
