@@ -52,12 +52,12 @@ TEST(SweepTest, OneAtATimeNamesOrderAndEffectiveValues) {
       "    - {planner: idm_mobil, setting: control_period_s, values: [0.5]}\n"
       "    - {planner: idm_mobil, setting: vehicle_limits.dtheta_max_deg, values: [3]}\n";
   const ExperimentConfig config = LoadExperimentConfig(WriteConfig(dir, Base() + sweep));
-  EXPECT_EQ(Names(config),
-            (std::vector<std::string>{"human", "idm_mobil", "idm_mobil[keep_min_gap_m=0.1]",
-                                      "idm_mobil[keep_min_gap_m=0.5]",
-                                      "idm_mobil[observation_noise.position_variance=0.25]",
-                                      "idm_mobil[control_period_s=0.5]",
-                                      "idm_mobil[vehicle_limits.dtheta_max_deg=3]"}));
+  EXPECT_EQ(
+      Names(config),
+      (std::vector<std::string>{
+          "human", "idm_mobil", "idm_mobil[keep_min_gap_m=0.1]", "idm_mobil[keep_min_gap_m=0.5]",
+          "idm_mobil[observation_noise.position_variance=0.25]", "idm_mobil[control_period_s=0.5]",
+          "idm_mobil[vehicle_limits.dtheta_max_deg=3]"}));
   const auto& v = config.variants;
   EXPECT_DOUBLE_EQ(v[2].entry.params.node["keep_min_gap_m"].as<double>(), 0.1);
   EXPECT_DOUBLE_EQ(v[1].entry.params.node["keep_min_gap_m"].as<double>(), 0.3);  // base untouched

@@ -41,8 +41,11 @@ class MisbehavingPlanner : public Planner {
   PlanResult DoPlan(const Observation&, const PlanningBudget&) override {
     if (++calls_ > 3) {
       switch (how_) {
-        case Misbehaviour::kSegfault: ::raise(SIGSEGV); break;
-        case Misbehaviour::kAbort: std::abort();
+        case Misbehaviour::kSegfault:
+          ::raise(SIGSEGV);
+          break;
+        case Misbehaviour::kAbort:
+          std::abort();
         case Misbehaviour::kHang:
           while (true) ::pause();
         case Misbehaviour::kExit:
@@ -83,10 +86,19 @@ TEST(IsolationTest, RunInChildReportsResultsCrashesHangsAndErrors) {
   const ChildResult ok = RunInChild([] { return std::string("row\n"); }, 5.0);
   EXPECT_EQ(ok.status, ChildStatus::kOk);
   EXPECT_EQ(ok.output, "row\n");
-  const ChildResult crash = RunInChild([]() -> std::string { ::raise(SIGSEGV); return ""; }, 5.0);
+  const ChildResult crash = RunInChild(
+      []() -> std::string {
+        ::raise(SIGSEGV);
+        return "";
+      },
+      5.0);
   EXPECT_EQ(crash.status, ChildStatus::kCrash);
   EXPECT_NE(crash.detail.find("signal 11"), std::string::npos) << crash.detail;
-  const ChildResult hang = RunInChild([]() -> std::string { while (true) ::pause(); }, 0.3);
+  const ChildResult hang = RunInChild(
+      []() -> std::string {
+        while (true) ::pause();
+      },
+      0.3);
   EXPECT_EQ(hang.status, ChildStatus::kHang);
   EXPECT_LT(hang.wall_s, 3.0);
   const ChildResult error =

@@ -126,8 +126,8 @@ TEST(ProjectionGuardTest, NonFiniteInputGivesTheDocumentedResult) {
   for (const NamedLane& named : Lanes()) {
     const Lane& lane = named.lane;
     SCOPED_TRACE(named.name);
-    for (const Vec2& xy : {Vec2(kNaN, 0.0), Vec2(0.0, kNaN), Vec2(kInf, 0.0), Vec2(-kInf, kInf),
-                           Vec2(kNaN, kNaN)}) {
+    for (const Vec2& xy :
+         {Vec2(kNaN, 0.0), Vec2(0.0, kNaN), Vec2(kInf, 0.0), Vec2(-kInf, kInf), Vec2(kNaN, kNaN)}) {
       // Project: {0, 0}. ProjectNear: {hint clamped to the lane, 0}.
       const LanePoint point = lane.Project(xy);
       EXPECT_EQ(point.p, 0.0);

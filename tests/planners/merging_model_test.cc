@@ -17,11 +17,11 @@
 #include "planners/pomdp_abt/pomdp_abt_params.h"
 #include "planners/pomdp_abt/solver/random.h"
 #include "planners/registry.h"
-#include "simulation/lane_end_guard.h"
 #include "scenarios/scenario.h"
+#include "simulation/lane_end_guard.h"
 #include "simulation/simulator.h"
-#include "utilities/yaml_fields.h"
 #include "tests/common/on_ramp.h"
+#include "utilities/yaml_fields.h"
 
 namespace merge {
 namespace {
@@ -639,8 +639,8 @@ TEST_F(MergingModelTest, YieldingFollowersBrakeForAnEgoThatNosesIn) {
     params.yielding.enabled = yielding;
     params.yielding.probability = probability;
     params.yielding.decel = {1.5, 0.0, 0.5, 3.0};
-    const Observation obs = Observe(road_, EgoState{150.0, ego_d, 5.0, 0},
-                                    {Vehicle(1, 140.0, 0.5 * kLaneWidth, 7.0)});
+    const Observation obs =
+        Observe(road_, EgoState{150.0, ego_d, 5.0, 0}, {Vehicle(1, 140.0, 0.5 * kLaneWidth, 7.0)});
     auto model = MakeWith(params, obs);
     abt::Rng rng(3);
     MergingModel::State s;
@@ -653,11 +653,11 @@ TEST_F(MergingModelTest, YieldingFollowersBrakeForAnEgoThatNosesIn) {
     return static_cast<double>(next.v[0]);
   };
   const double ignoring = follower_speed(false, 0.5, 1.0);
-  EXPECT_GT(ignoring, 7.5);                                  // IDM towards 27.8 m/s
-  EXPECT_NEAR(follower_speed(true, 0.5, 1.0), 5.5, 1e-5);    // 0.5 m towards it: yields
-  EXPECT_NEAR(follower_speed(true, 0.0, 1.0), ignoring, 1e-6);  // no signal, far from the end
-  EXPECT_NEAR(follower_speed(true, 0.5, 0.0), ignoring, 1e-6);  // a driver who never yields
-  EXPECT_NEAR(follower_speed(true, -0.5, 1.0), ignoring, 1e-6); // noses away from the lane
+  EXPECT_GT(ignoring, 7.5);                                      // IDM towards 27.8 m/s
+  EXPECT_NEAR(follower_speed(true, 0.5, 1.0), 5.5, 1e-5);        // 0.5 m towards it: yields
+  EXPECT_NEAR(follower_speed(true, 0.0, 1.0), ignoring, 1e-6);   // no signal, far from the end
+  EXPECT_NEAR(follower_speed(true, 0.5, 0.0), ignoring, 1e-6);   // a driver who never yields
+  EXPECT_NEAR(follower_speed(true, -0.5, 1.0), ignoring, 1e-6);  // noses away from the lane
 }
 
 TEST_F(MergingModelTest, BrakeForLeaderMakesTheBrakeActionLegalWhenClosingInFast) {

@@ -52,10 +52,10 @@ TEST(GapWindowTest, KeepsTheRequiredGapsAndMovesWithTheVehicles) {
 
 TEST(GapAcceptanceTest, CriticalGapsShrinkWithUrgency) {
   const GapAcceptanceParams rule;
-  EXPECT_DOUBLE_EQ(rule.CriticalLead(20.0, 0.0), 16.0);   // T_lead v
-  EXPECT_DOUBLE_EQ(rule.CriticalLag(20.0, 0.0), 22.0);    // T_lag v_F
-  EXPECT_DOUBLE_EQ(rule.CriticalLead(20.0, 1.0), 4.8);    // (1 - s) at the lane's end
-  EXPECT_DOUBLE_EQ(rule.CriticalLag(1.0, 1.0), 1.5);      // g_min (1 - s_min)
+  EXPECT_DOUBLE_EQ(rule.CriticalLead(20.0, 0.0), 16.0);  // T_lead v
+  EXPECT_DOUBLE_EQ(rule.CriticalLag(20.0, 0.0), 22.0);   // T_lag v_F
+  EXPECT_DOUBLE_EQ(rule.CriticalLead(20.0, 1.0), 4.8);   // (1 - s) at the lane's end
+  EXPECT_DOUBLE_EQ(rule.CriticalLag(1.0, 1.0), 1.5);     // g_min (1 - s_min)
   // A 15 m lead gap at equal speed: refused at u = 0, accepted at u = 1.
   const LaneVehicle leader{1, 100.0 + 15.0 + 4.5, 20.0, 4.5, 1.8};
   EXPECT_FALSE(CheckGap(100.0, 20.0, 4.5, &leader, nullptr, 0.0, 0.0, rule).Accepted());
@@ -80,8 +80,8 @@ TEST(RolloutMergeTest, JudgesCollisionsFromBehindAsNotTheEgosFault) {
   // A stopped car 40 m ahead in the merge lane: keeping the lane, IDM brakes for it and the
   // rollout stays collision-free.
   const std::vector<Agent> agents = {Agent{1, 0, 140.0, 0.0}};
-  const Observation obs = ObserveAt(road, 0.0, EgoState{100.0, 0.0, 15.0, 0}, EgoControl{},
-                                    agents, 0.2);
+  const Observation obs =
+      ObserveAt(road, 0.0, EgoState{100.0, 0.0, 15.0, 0}, EgoControl{}, agents, 0.2);
   const MergePolicyParams params;
   const MergeScene scene(obs, 1, params.Scene());
   const PolicyEgo ego{obs.ego.state, 0.0, 0.0, obs.ego.length, obs.ego.width};
@@ -95,8 +95,8 @@ TEST(RolloutMergeTest, JudgesCollisionsFromBehindAsNotTheEgosFault) {
   // Against a car driving into the ego from behind (constant speed: it does not brake): a
   // collision, but not the ego's fault.
   const std::vector<Agent> behind = {Agent{2, 0, 80.0, 30.0}};
-  const Observation obs2 = ObserveAt(road, 0.0, EgoState{100.0, 0.0, 5.0, 0}, EgoControl{},
-                                     behind, 0.2);
+  const Observation obs2 =
+      ObserveAt(road, 0.0, EgoState{100.0, 0.0, 5.0, 0}, EgoControl{}, behind, 0.2);
   const MergeScene scene2(obs2, 1, params.Scene());
   const PolicyEgo ego2{obs2.ego.state, 0.0, 0.0, obs2.ego.length, obs2.ego.width};
   const RolloutResult hit =
