@@ -42,6 +42,11 @@ OBSERVATION_FILES_ALLOWED = ("utilities/", "models/") + OBSERVATION
 INTERNAL = {
     "recordings/csv_cursor.h": "recordings/",
     "recordings/exid/exid_tracks_meta_lines.h": "recordings/exid/",
+    "simulation/traffic_model_parts.h": "simulation/",
+    "planners/mpc/mpc_plan_steps.h": "planners/mpc/",
+    "planners/ompl/ompl_sst_internal.h": "planners/ompl/",
+    "experiments/experiment_config_parts.h": "experiments/",
+    "experiments/tables_parts.h": "experiments/",
 }
 
 INCLUDE = re.compile(r'^\s*#\s*include\s+"([^"]+)"')
