@@ -10,10 +10,7 @@ namespace merge {
 bool Planner::DeclaresStat(std::string_view key) const {
   for (const std::string& declared : StatKeys()) {
     if (!declared.empty() && declared.back() == '*') {
-      if (key.substr(0, declared.size() - 1) ==
-          std::string_view(declared).substr(0, declared.size() - 1)) {
-        return true;
-      }
+      if (key.starts_with(std::string_view(declared).substr(0, declared.size() - 1))) return true;
     } else if (key == declared) {
       return true;
     }

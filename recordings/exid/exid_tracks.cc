@@ -71,6 +71,7 @@ struct TrackParseState {
 // The tracks.csv columns bound to their destinations in a TrackColumns.
 struct BoundColumns {
   std::vector<ColumnSink> sinks;  // one per header column
+  int c_track = -1, c_frame = -1;  // the columns every row is checked by
   bool has_odr_road = false, has_odr_section = false, has_odr_lane = false;
   bool has_odr() const { return has_odr_road || has_odr_section || has_odr_lane; }
 };
@@ -96,8 +97,8 @@ BoundColumns BindTrackColumns(const CsvCursor& csv, const ReadOptions& options,
     return true;
   };
   // trackId and frame first: a file without them fails on them, whatever else it lacks.
-  csv.Require("trackId");
-  csv.Require("frame");
+  bound.c_track = csv.Require("trackId");
+  bound.c_frame = csv.Require("frame");
   bind("recordingId", Sink::kRecordingId, static_cast<std::vector<int>*>(nullptr));
   bind("trackId", Sink::kInt, &rows->track_id);
   bind("frame", Sink::kInt, &rows->frame);
@@ -231,8 +232,8 @@ std::vector<TrackParseState> ParseTrackRows(CsvCursor* csv, const BoundColumns& 
                                             const std::vector<TrackMeta>& metas,
                                             int recording_id, const RecordingTexts& texts,
                                             TrackColumns* rows) {
-  const int c_track = csv->Require("trackId");
-  const int c_frame = csv->Require("frame");
+  const int c_track = bound.c_track;
+  const int c_frame = bound.c_frame;
   const std::string meta_name = FileName(texts.tracks_meta_name);
   const TrackIndexOf find_track(metas);
   std::vector<TrackParseState> state(metas.size());
