@@ -28,7 +28,10 @@ using testing::ToolsDir;
 using testing::WithoutTimingColumns;
 using testing::WriteConfig;
 
-constexpr int kRuns = 40;  // x 2 planners: long enough to be killed half-way
+// x 2 planners: long enough to be killed part-way (after kRowsBeforeKill rows), short enough for
+// the sanitizer build, where the three experiments of this test run 40-50x slower than in Release.
+constexpr int kRuns = 12;
+constexpr long kRowsBeforeKill = 5;
 
 std::string Config() {
   return "name: resume\nseed: 11\nruns: " + std::to_string(kRuns) +
@@ -61,7 +64,8 @@ TEST(ResumeTest, KilledThenResumedEqualsUninterrupted) {
   long rows_at_kill = 0;
   bool killed_it = false;
   while (std::chrono::steady_clock::now() < deadline) {
-    if (std::filesystem::exists(killed / "runs.csv") && CountLines(killed / "runs.csv") >= 1 + 12) {
+    if (std::filesystem::exists(killed / "runs.csv") &&
+        CountLines(killed / "runs.csv") >= 1 + kRowsBeforeKill) {
       ::kill(pid, SIGKILL);
       killed_it = true;
       break;
@@ -86,7 +90,7 @@ TEST(ResumeTest, KilledThenResumedEqualsUninterrupted) {
             0)
       << ReadText(dir / "resume.log");
   ASSERT_EQ(Shell(tool.string() + " " + config.string() + " --out " + (dir / "full").string() +
-                      " --jobs 1 --quiet",
+                      " --jobs 2 --quiet",
                   dir / "full.log"),
             0)
       << ReadText(dir / "full.log");
@@ -95,7 +99,7 @@ TEST(ResumeTest, KilledThenResumedEqualsUninterrupted) {
   ASSERT_EQ(full.rows.size(), static_cast<std::size_t>(2 * kRuns));
   EXPECT_EQ(WithoutTimingColumns(resumed), WithoutTimingColumns(full));
   // Traces too: every run's ego trace is complete and identical.
-  for (const char* stem : {"human_run000.csv", "idm_mobil_run039.csv", "lanes.csv", "others.csv"}) {
+  for (const char* stem : {"human_run000.csv", "idm_mobil_run011.csv", "lanes.csv", "others.csv"}) {
     const auto path = std::filesystem::path("traces") / "scenario2_dense_merge" / stem;
     EXPECT_EQ(ReadText(killed / path), ReadText(dir / "full" / path)) << path;
   }
