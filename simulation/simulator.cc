@@ -228,7 +228,8 @@ ClosedLoopSimulation::ClosedLoopSimulation(const LoadedScenario& scenario,
   }
   if (traffic_.mode != TrafficMode::kReplay) {
     model_.emplace(road, dt_, traffic_, settings.traffic_seed, &scenario.track_mean_speed());
-    model_->Start(RecordedAt(0), with_ego_ ? &trace_.ego.back() : nullptr, &agents_);
+    model_->Start(RecordedAt(0), with_ego_ ? &trace_.ego.back() : nullptr, &agents_,
+                  RecordedHumanAt(0));
     trace_.others.push_back(agents_);
   } else {
     trace_.others.push_back(RecordedAt(0));
@@ -279,6 +280,12 @@ const std::vector<AgentSample>& ClosedLoopSimulation::RecordedAt(int k) {
   std::sort(recorded_buffer_.begin(), recorded_buffer_.end(),
             [](const AgentSample& a, const AgentSample& b) { return a.track_id < b.track_id; });
   return recorded_buffer_;
+}
+
+const AgentSample* ClosedLoopSimulation::RecordedHumanAt(int k) const {
+  if (!with_ego_) return nullptr;
+  const LoadedScenario::RecordedEgo& human = scenario_->recorded_ego()[static_cast<std::size_t>(k)];
+  return human.present ? &human.agent : nullptr;
 }
 
 void ClosedLoopSimulation::CheckTraffic(double t) {
@@ -403,7 +410,7 @@ void ClosedLoopSimulation::StepFrame() {
     trace_.ego.push_back(SampleOf(t_next, ego_, hold_));
   }
   if (model_) {
-    model_->Step(RecordedAt(k + 1), with_ego_ ? &ego_now : nullptr, &agents_);
+    model_->Step(RecordedAt(k + 1), with_ego_ ? &ego_now : nullptr, &agents_, RecordedHumanAt(k));
     trace_.others.push_back(agents_);
   } else {
     trace_.others.push_back(RecordedAt(k + 1));

@@ -189,6 +189,8 @@ class ClosedLoopSimulation {
   EgoSample RecordedSample(double t, const LoadedScenario::RecordedEgo& recorded) const;
   EgoSample AbsentSample(double t) const;
   const std::vector<AgentSample>& RecordedAt(int k);
+  /// The replaced human's recorded sample at frame k (nullptr without an ego or when absent).
+  const AgentSample* RecordedHumanAt(int k) const;
   void CheckTraffic(double t);
 
   const LoadedScenario* scenario_;

@@ -147,15 +147,23 @@ void TrafficModel::EnsureDriver(Vehicle* vehicle) {
   vehicle->has_driver = true;
 }
 
-void TrafficModel::HybridTriggers(const EgoSample* ego) {
+bool TrafficModel::EgoOffRecord(const EgoSample* ego, const AgentSample* recorded_ego) const {
+  if (ego == nullptr || ego->lane < 0) return false;
+  if (recorded_ego == nullptr) return true;
+  return std::hypot(ego->x - recorded_ego->x, ego->y - recorded_ego->y) >
+         settings_.cascade_deviation;
+}
+
+void TrafficModel::HybridTriggers(const EgoSample* ego, const AgentSample* recorded_ego) {
+  // An ego on its record is the recorded vehicle: the traffic around it drives as recorded.
+  const bool ego_off_record = EgoOffRecord(ego, recorded_ego);
   bool any = false;
   for (int i = 0; i < static_cast<int>(vehicles_.size()); ++i) {
     Vehicle& vehicle = vehicles_[i];
     if (!vehicle.alive || vehicle.model || vehicle.replay_only || vehicle.pending) continue;
     const AgentSample& s = vehicle.sample;
     bool trigger = false;
-    if (ego != nullptr && ego->lane >= 0 &&
-        std::hypot(ego->x - s.x, ego->y - s.y) < settings_.interaction_distance) {
+    if (ego_off_record && std::hypot(ego->x - s.x, ego->y - s.y) < settings_.interaction_distance) {
       const std::optional<int> left = road_.NeighborAt(s.lane, Side::kLeft, s.p);
       const std::optional<int> right = road_.NeighborAt(s.lane, Side::kRight, s.p);
       for (const int lane : ego_lanes_) {
@@ -167,8 +175,8 @@ void TrafficModel::HybridTriggers(const EgoSample* ego) {
     // distance, or within IDM's desired gap if that is longer: a switch closer than the desired
     // gap would begin with an emergency braking that no driver who saw the leader would need.
     const Neighbour leader = Ahead(s.lane, s.p, i);
-    const bool unrecorded_leader =
-        leader.vehicle == kEgo || (leader.vehicle >= 0 && vehicles_[leader.vehicle].model);
+    const bool unrecorded_leader = (leader.vehicle == kEgo && ego_off_record) ||
+                                   (leader.vehicle >= 0 && vehicles_[leader.vehicle].model);
     if (!trigger && unrecorded_leader) {
       EnsureDriver(&vehicle);
       const double v = std::hypot(s.vx, s.vy);
@@ -314,7 +322,7 @@ void TrafficModel::Emit(std::vector<AgentSample>* out) {
 }
 
 void TrafficModel::Start(const std::vector<AgentSample>& recorded, const EgoSample* ego,
-                         std::vector<AgentSample>* out) {
+                         std::vector<AgentSample>* out, const AgentSample* recorded_ego) {
   vehicles_.clear();
   index_of_track_.clear();
   t_ = 0.0;
@@ -327,7 +335,7 @@ void TrafficModel::Start(const std::vector<AgentSample>& recorded, const EgoSamp
     if (vehicle.pending) TakeOver(&vehicle);
   }
   BuildMembership(ego);
-  if (settings_.mode == TrafficMode::kHybrid) HybridTriggers(ego);
+  if (settings_.mode == TrafficMode::kHybrid) HybridTriggers(ego, recorded_ego);
   for (Vehicle& vehicle : vehicles_) {
     if (vehicle.alive && vehicle.model) Accelerate(&vehicle);
   }
@@ -335,9 +343,9 @@ void TrafficModel::Start(const std::vector<AgentSample>& recorded, const EgoSamp
 }
 
 void TrafficModel::Step(const std::vector<AgentSample>& recorded_next, const EgoSample* ego,
-                        std::vector<AgentSample>* out) {
+                        std::vector<AgentSample>* out, const AgentSample* recorded_ego) {
   BuildMembership(ego);
-  if (settings_.mode == TrafficMode::kHybrid) HybridTriggers(ego);
+  if (settings_.mode == TrafficMode::kHybrid) HybridTriggers(ego, recorded_ego);
   for (Vehicle& vehicle : vehicles_) {
     if (vehicle.alive && vehicle.model) Accelerate(&vehicle);
   }

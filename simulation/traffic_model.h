@@ -8,17 +8,22 @@
 //             later from their recorded entry state) and is driven by IDM towards its leader --
 //             the ego included once it is ahead in the same lane -- and by MOBIL for
 //             discretionary lane changes, so a driver can make room for a merging vehicle;
-//   hybrid    a vehicle replays its track until the ego comes within `interaction_distance` of
-//             it in its lane or a neighbour lane, then switches to IDM/MOBIL from its state at
-//             that moment. A replayed vehicle also switches when its leader in its lane is
-//             model-driven, within the interaction distance, and no longer where its recording
-//             puts it (more than `cascade_deviation` away): without this cascade a replayed
-//             follower runs into a model-driven leader that slowed down for the ego. The cascade
-//             only runs upstream (to followers), so vehicles far ahead of the ego keep replaying.
-//             For a leader in the vehicle's own lane (the ego or a model-driven vehicle) the
-//             distance is extended to IDM's desired gap s*(v, v_lead) when that is longer: a switch
-//             inside s* would begin with an emergency braking (a fast vehicle closing in on a slow
-//             leader), which no driver who saw the leader coming would need.
+//   hybrid    a vehicle replays its track until the ego's presence changes what it would do:
+//             the ego, no longer where the recording has the vehicle it replaced (more than
+//             `cascade_deviation` from that vehicle's recorded position, or that vehicle absent),
+//             comes within `interaction_distance` of it in its lane or a neighbour lane, or
+//             becomes its leader; the vehicle then switches to IDM/MOBIL from its state at that
+//             moment. An ego on the recorded path changes nothing (issue 33): with the recorded
+//             human as the ego, hybrid traffic is the replay, vehicle by vehicle. A replayed
+//             vehicle also switches when its leader in its lane is model-driven, within the
+//             interaction distance, and no longer where its recording puts it (more than
+//             `cascade_deviation` away): without this cascade a replayed follower runs into a
+//             model-driven leader that slowed down for the ego. The cascade only runs upstream (to
+//             followers), so vehicles far ahead of the ego keep replaying. For a leader in the
+//             vehicle's own lane (the ego or a model-driven vehicle) the distance is extended to
+//             IDM's desired gap s*(v, v_lead) when that is longer: a switch inside s* would begin
+//             with an emergency braking (a fast vehicle closing in on a slow leader), which no
+//             driver who saw the leader coming would need.
 //
 // The model, per simulation step (the recording's frame period), from the state at step k to k+1
 // (the ego and the traffic move simultaneously):
@@ -127,13 +132,16 @@ class TrafficModel {
 
   /// The first frame: `recorded` are the recorded vehicles there (located on the road), `ego` the
   /// ego at t = 0. Writes the vehicles at the first frame (sorted by track id) into *out.
+  /// `recorded_ego` is the vehicle the ego replaced as recorded at the same frame (nullptr if
+  /// absent there or without an ego): hybrid's triggers ignore an ego that is on its record.
   void Start(const std::vector<AgentSample>& recorded, const EgoSample* ego,
-             std::vector<AgentSample>* out);
+             std::vector<AgentSample>* out, const AgentSample* recorded_ego = nullptr);
   /// One step from the current frame to the next: `recorded_next` are the recorded vehicles of the
-  /// next frame (replayed vehicles take their samples from it, new tracks enter from it), `ego` the
-  /// ego at the current step. Writes the vehicles at the next frame (sorted by track id).
+  /// next frame (replayed vehicles take their samples from it, new tracks enter from it), `ego`
+  /// the ego at the current step, `recorded_ego` as in Start at the current step. Writes the
+  /// vehicles at the next frame (sorted by track id).
   void Step(const std::vector<AgentSample>& recorded_next, const EgoSample* ego,
-            std::vector<AgentSample>* out);
+            std::vector<AgentSample>* out, const AgentSample* recorded_ego = nullptr);
 
   /// Model-driven vehicles now.
   int num_model_driven() const;
@@ -160,7 +168,9 @@ class TrafficModel {
   void Decide(Vehicle* vehicle);
   void CheckAbort(Vehicle* vehicle);
   void Integrate(Vehicle* vehicle);
-  void HybridTriggers(const EgoSample* ego);
+  void HybridTriggers(const EgoSample* ego, const AgentSample* recorded_ego);
+  /// The ego is not where the recording has the vehicle it replaced (hybrid's triggers).
+  bool EgoOffRecord(const EgoSample* ego, const AgentSample* recorded_ego) const;
   /// The acceleration with which the driver lets the nearest signalling merger on an adjacent
   /// acceleration lane in (yielding.h), +inf if none; *merger: the merger's vehicle index.
   double YieldToMerger(const Vehicle& vehicle, int self, int* merger) const;

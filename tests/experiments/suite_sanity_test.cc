@@ -2,10 +2,12 @@
 // cache/suite on first use and checked against configs/suite/manifest.txt; at least 300
 // scenarios, at least 60 per tier, both splits and every regime present; and the recorded human,
 // replayed, succeeds in at least 99 % of them with no at-fault collision (otherwise the miner or
-// the generated data is wrong).
+// the generated data is wrong). With the recorded human as the ego, hybrid traffic is the replay:
+// every vehicle at every frame where the recording has it (issue 33).
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <map>
 #include <set>
 #include <string>
@@ -14,6 +16,7 @@
 #include "experiments/runner.h"
 #include "experiments/runs_table.h"
 #include "experiments_test_util.h"
+#include "simulation/simulator.h"
 
 namespace merge {
 namespace {
@@ -55,6 +58,40 @@ TEST(SuiteSanityTest, HumanReplaySucceedsInAtLeast99PercentOfTheSuite) {
   EXPECT_GE(successes, 0.99 * static_cast<double>(table.rows.size()))
       << successes << " of " << table.rows.size();
   std::filesystem::remove_all(dir);
+}
+
+// Hybrid's vehicles follow their recording until the ego's presence changes what they would do; a
+// recorded human as the ego changes nothing, so no vehicle may leave its record.
+TEST(SuiteSanityTest, HybridTrafficWithTheRecordedHumanIsTheReplay) {
+  const ExperimentConfig config = LoadExperimentConfig(kSource / "configs" / "suite_human.yaml");
+  ASSERT_GE(config.scenarios.size(), 300u);
+  RecordingCache cache;
+  SimulationSettings settings;
+  settings.replay_recorded_ego = true;
+  settings.traffic.mode = TrafficMode::kHybrid;
+  settings.traffic_seed = 7;
+  int frames_compared = 0;
+  for (const ScenarioSpec& spec : config.scenarios) {
+    SCOPED_TRACE(spec.name);
+    const std::shared_ptr<const LoadedScenario> scenario = LoadedScenario::Load(spec, &cache);
+    const SimulationTrace trace = RunClosedLoop(*scenario, settings, Controller(), 1);
+    ASSERT_EQ(trace.traffic, "hybrid");
+    EXPECT_TRUE(trace.collisions.empty());
+    EXPECT_TRUE(trace.traffic_collisions.empty());
+    for (std::size_t k = 0; k < trace.others.size(); ++k) {
+      const std::vector<AgentSample>& simulated = trace.others[k];
+      const std::vector<AgentSample>& recorded = scenario->replay()[k];
+      ASSERT_EQ(simulated.size(), recorded.size()) << "frame " << k;
+      for (std::size_t i = 0; i < simulated.size(); ++i) {
+        ASSERT_EQ(simulated[i].track_id, recorded[i].track_id) << "frame " << k;
+        ASSERT_FALSE(simulated[i].reactive) << "track " << simulated[i].track_id << " frame " << k;
+        ASSERT_LE(std::hypot(simulated[i].x - recorded[i].x, simulated[i].y - recorded[i].y), 0.01)
+            << "track " << simulated[i].track_id << " frame " << k;
+      }
+      ++frames_compared;
+    }
+  }
+  EXPECT_GT(frames_compared, 0);
 }
 
 }  // namespace
