@@ -66,6 +66,8 @@ void VisitColumns(Metrics& m, Visitor&& visit) {
   visit("max_imposed_decel_mps2", m.max_imposed_decel_mps2, false);
   visit("vehicles_braked_hard", m.vehicles_braked_hard, false);
   visit("traffic_collisions", m.traffic_collisions, false);
+  visit("recorded_overlaps", m.recorded_overlaps, false);
+  visit("traffic_guard_interventions", m.traffic_guard_interventions, false);
   // Planning calls.
   visit("steps", m.steps, false);
   visit("sim_steps", m.sim_steps, false);
@@ -480,6 +482,15 @@ void ComputeTrafficMetrics(const SimulationTrace& trace, const MetricsSettings& 
     }
     m.traffic_collisions = static_cast<int>(pairs.size());
   }
+  {
+    std::set<std::pair<int, int>> pairs;
+    for (const TrafficCollisionEvent& event : trace.recorded_overlaps) {
+      pairs.insert(
+          {std::min(event.track_a, event.track_b), std::max(event.track_a, event.track_b)});
+    }
+    m.recorded_overlaps = static_cast<int>(pairs.size());
+  }
+  m.traffic_guard_interventions = trace.traffic_guard_interventions;
 }
 
 // The planning calls: counts of clamped, overridden, failed and late calls; planning times.

@@ -190,6 +190,13 @@ struct RunMetrics {
   /// Distinct pairs of non-ego vehicles that overlapped (trace.traffic_collisions: at least one of
   /// them model-driven); a traffic-model defect, expected 0.
   int traffic_collisions = 0;
+  /// Distinct pairs of vehicles that overlap in the recording itself during the run
+  /// (trace.recorded_overlaps), in every mode, counted apart from traffic_collisions.
+  int recorded_overlaps = 0;
+  /// Vehicle-steps in which the traffic model's overlap guard changed a vehicle's motion
+  /// (trace.traffic_guard_interventions): how often IDM/MOBIL alone would have let vehicles
+  /// overlap. 0 in replay.
+  int traffic_guard_interventions = 0;
 
   // --- Planning calls and timing ---
   int steps = 0;               ///< planning calls (plan_calls.size())

@@ -5,7 +5,8 @@
 #                       (lane_end_guard.*). Planners link this, never merge::simulation.
 #   merge::simulation   the simulator (simulator.*: a scenario's recording, the ego, the noise, the
 #                       guard, the trace), the reactive traffic model and its drivers
-#                       (traffic_model.*, traffic_driving.cc, traffic_drivers.cc) and the trace a
+#                       (traffic_model.*, traffic_driving.cc, traffic_drivers.cc, the overlap guard
+#                       traffic_overlaps.cc) and the trace a
 #                       run writes (trace.h).
 # The simulation must give the same numbers with every compiler and on every machine: no fused
 # multiply-adds (g++ contracts by default where the target has FMA).
@@ -17,7 +18,8 @@ target_compile_options(merge_observation PRIVATE ${MERGE_NO_FP_CONTRACT})
 target_include_directories(merge_observation PUBLIC ${MERGE_SOURCE_ROOT})
 target_link_libraries(merge_observation PUBLIC merge::models)
 
-add_library(merge_simulation simulator.cc traffic_model.cc traffic_driving.cc traffic_drivers.cc)
+add_library(merge_simulation simulator.cc traffic_model.cc traffic_driving.cc traffic_drivers.cc
+            traffic_overlaps.cc)
 add_library(merge::simulation ALIAS merge_simulation)
 target_compile_options(merge_simulation PRIVATE ${MERGE_NO_FP_CONTRACT})
 target_include_directories(merge_simulation PUBLIC ${MERGE_SOURCE_ROOT})

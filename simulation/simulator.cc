@@ -176,6 +176,15 @@ std::shared_ptr<LoadedScenario> LoadedScenarioBuilder::Build(const ScenarioSpec&
     scenario->track_mean_speed_[recording->tracks()[t].track_id] =
         sum / static_cast<double>(range.size());
   }
+  std::set<std::pair<int, int>> overlapping;
+  for (std::size_t k = 0; k < scenario->replay_.size(); ++k) {
+    for (const auto& [a, b] : OverlappingRecordedPairs(scenario->replay_[k])) {
+      if (overlapping.insert({a, b}).second) {
+        scenario->recorded_overlaps_.push_back(
+            {static_cast<double>(k) / scenario->frame_rate_, a, b});
+      }
+    }
+  }
   return scenario;
 }
 
@@ -289,7 +298,13 @@ const AgentSample* ClosedLoopSimulation::RecordedHumanAt(int k) const {
 }
 
 void ClosedLoopSimulation::CheckTraffic(double t) {
-  if (!model_) return;  // replayed vehicles only: the recording's business
+  // The recording's own overlaps up to now (found once, at load).
+  const std::vector<TrafficCollisionEvent>& recorded = scenario_->recorded_overlaps();
+  while (recorded_overlaps_reported_ < recorded.size() &&
+         recorded[recorded_overlaps_reported_].t <= t + 0.5 * dt_) {
+    trace_.recorded_overlaps.push_back(recorded[recorded_overlaps_reported_++]);
+  }
+  if (!model_) return;  // replayed vehicles only: nothing but the recording's overlaps
   for (const auto& [a, b] : OverlappingTrafficPairs(trace_.others.back())) {
     if (colliding_pairs_.insert({a, b}).second) trace_.traffic_collisions.push_back({t, a, b});
   }
@@ -411,6 +426,7 @@ void ClosedLoopSimulation::StepFrame() {
   }
   if (model_) {
     model_->Step(RecordedAt(k + 1), with_ego_ ? &ego_now : nullptr, &agents_, RecordedHumanAt(k));
+    trace_.traffic_guard_interventions = model_->guard_interventions();
     trace_.others.push_back(agents_);
   } else {
     trace_.others.push_back(RecordedAt(k + 1));

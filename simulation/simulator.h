@@ -119,6 +119,11 @@ class LoadedScenario {
   /// speeds are drawn around it).
   const std::unordered_map<int, double>& track_mean_speed() const { return track_mean_speed_; }
 
+  /// Pairs of replayed vehicles that overlap in the recording itself (each pair at its first
+  /// contact, t = frames since the start frame x the frame period): a property of the recording,
+  /// reported in every mode as trace.recorded_overlaps up to the run's end.
+  const std::vector<TrafficCollisionEvent>& recorded_overlaps() const { return recorded_overlaps_; }
+
  private:
   ScenarioSpec spec_;
   Road road_;
@@ -131,6 +136,7 @@ class LoadedScenario {
   std::vector<std::vector<AgentSample>> replay_;
   std::vector<RecordedEgo> recorded_ego_;
   std::unordered_map<int, double> track_mean_speed_;
+  std::vector<TrafficCollisionEvent> recorded_overlaps_;
   friend class LoadedScenarioBuilder;
 };
 
@@ -209,6 +215,7 @@ class ClosedLoopSimulation {
   std::optional<TrafficModel> model_;
   std::vector<AgentSample> agents_;
   std::set<std::pair<int, int>> colliding_pairs_;
+  std::size_t recorded_overlaps_reported_ = 0;  // scenario_->recorded_overlaps() in the trace
   int steps_per_call_ = 1;
   std::vector<double> stop_station_;
   std::normal_distribution<double> normal_{0.0, 1.0};

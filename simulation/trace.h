@@ -106,6 +106,14 @@ struct SimulationTrace {
   /// Each pair of non-ego vehicles that overlapped, at least one of them model-driven (the
   /// first contact per pair; the run goes on).
   std::vector<TrafficCollisionEvent> traffic_collisions;
+  /// Each pair of vehicles (the ego's replaced human aside) that overlap in the recording itself
+  /// up to the run's end, at their first contact (LoadedScenario::recorded_overlaps; in every
+  /// mode): counted apart from traffic_collisions, never a traffic-model defect.
+  std::vector<TrafficCollisionEvent> recorded_overlaps;
+  /// Vehicle-steps in which the traffic model's overlap guard changed a vehicle's motion (a
+  /// shortened step, a replayed vehicle handed to its model, an entry held back;
+  /// TrafficModel::SeparateOverlaps). 0 in replay.
+  int traffic_guard_interventions = 0;
 };
 
 }  // namespace merge

@@ -36,14 +36,29 @@ TrafficDriver DrawTrafficDriver(const TrafficSettings& settings, double recorded
   return driver;
 }
 
-std::vector<std::pair<int, int>> OverlappingTrafficPairs(const std::vector<AgentSample>& agents) {
+namespace {
+
+// Pairs of overlapping vehicles in `agents`: with model_driven, those with at least one
+// model-driven vehicle; otherwise those of two replayed ones. Sweeps the vehicles in order of x:
+// two vehicles further apart in x than the sum of their half diagonals cannot overlap.
+std::vector<std::pair<int, int>> OverlappingPairs(const std::vector<AgentSample>& agents,
+                                                  bool model_driven) {
   std::vector<std::pair<int, int>> pairs;
+  std::vector<std::size_t> order(agents.size());
+  double max_reach = 0.0;
   for (std::size_t i = 0; i < agents.size(); ++i) {
-    const AgentSample& a = agents[i];
+    order[i] = i;
+    max_reach = std::max(max_reach, 0.5 * std::hypot(agents[i].length, agents[i].width));
+  }
+  std::sort(order.begin(), order.end(),
+            [&](std::size_t a, std::size_t b) { return agents[a].x < agents[b].x; });
+  for (std::size_t u = 0; u < order.size(); ++u) {
+    const AgentSample& a = agents[order[u]];
     const double ra = 0.5 * std::hypot(a.length, a.width);
-    for (std::size_t j = i + 1; j < agents.size(); ++j) {
-      const AgentSample& b = agents[j];
-      if (!a.reactive && !b.reactive) continue;
+    for (std::size_t w = u + 1; w < order.size(); ++w) {
+      const AgentSample& b = agents[order[w]];
+      if (b.x - a.x > ra + max_reach) break;
+      if ((a.reactive || b.reactive) != model_driven) continue;
       const double reach = ra + 0.5 * std::hypot(b.length, b.width);
       const double dx = a.x - b.x, dy = a.y - b.y;
       if (dx * dx + dy * dy > reach * reach) continue;
@@ -53,7 +68,18 @@ std::vector<std::pair<int, int>> OverlappingTrafficPairs(const std::vector<Agent
       }
     }
   }
+  std::sort(pairs.begin(), pairs.end());
   return pairs;
+}
+
+}  // namespace
+
+std::vector<std::pair<int, int>> OverlappingTrafficPairs(const std::vector<AgentSample>& agents) {
+  return OverlappingPairs(agents, /*model_driven=*/true);
+}
+
+std::vector<std::pair<int, int>> OverlappingRecordedPairs(const std::vector<AgentSample>& agents) {
+  return OverlappingPairs(agents, /*model_driven=*/false);
 }
 
 }  // namespace merge

@@ -330,6 +330,9 @@ void TrafficModel::Decide(Vehicle* vehicle) {
   if (best_target < 0) return;
   best_point = MapNear(lane, p, vehicle->d, best_target);
 
+  vehicle->heading_offset =
+      HeadingOffsetAcross(vehicle->heading_offset, HeadingAngleFast(road_.lane(lane), p),
+                          HeadingAngleFast(road_.lane(best_target), best_point.p));
   vehicle->from_lane = lane;
   vehicle->p_from = p;
   vehicle->d_from = vehicle->d;
@@ -366,6 +369,9 @@ void TrafficModel::CheckAbort(Vehicle* vehicle) {
   if (gap_front >= kAbortGap && gap_rear >= kAbortGap) return;
   // Back to the old lane's centre: a change from the target lane back to the old one.
   const LanePoint back = MapNear(vehicle->lane, vehicle->p, vehicle->d, vehicle->from_lane);
+  vehicle->heading_offset = HeadingOffsetAcross(
+      vehicle->heading_offset, HeadingAngleFast(road_.lane(vehicle->lane), vehicle->p),
+      HeadingAngleFast(road_.lane(vehicle->from_lane), back.p));
   const int target = vehicle->lane;
   vehicle->lane = vehicle->from_lane;
   vehicle->from_lane = target;
@@ -380,7 +386,7 @@ void TrafficModel::CheckAbort(Vehicle* vehicle) {
   ++lane_changes_aborted_;
 }
 
-void TrafficModel::Integrate(Vehicle* vehicle) {
+void TrafficModel::Integrate(Vehicle* vehicle, double fraction) {
   const Lane& lane = road_.lane(vehicle->lane);
   const double a = vehicle->a;
   double ds = 0.0;
@@ -391,11 +397,23 @@ void TrafficModel::Integrate(Vehicle* vehicle) {
     ds = vehicle->v * dt_ + 0.5 * a * dt_ * dt_;
     v_next = vehicle->v + a * dt_;
   }
+  if (fraction < 1.0) {
+    // The overlap guard's shortened step (SeparateOverlaps): the vehicle covers only `fraction`
+    // of its distance, and its speed and acceleration are those of covering it in the step.
+    ds *= fraction;
+    v_next = std::max(0.0, std::min(v_next, 2.0 * ds / dt_ - vehicle->v));
+    vehicle->a = (v_next - vehicle->v) / dt_;
+  }
   const double scale = std::max(kMinFrenetScale, 1.0 - vehicle->d * lane.CurvatureFast(vehicle->p));
+  // A lane change moves sideways only while the car moves on: below kMinHeadingSpeed its clock
+  // runs at the fraction v / kMinHeadingSpeed (a car at a standstill neither slides sideways nor
+  // turns on the spot, which would swing its rear into the neighbour lane).
+  const double lateral_progress =
+      std::min(1.0, 0.5 * (vehicle->v + std::max(0.0, v_next)) / kMinHeadingSpeed);
   vehicle->p += ds / scale;
   vehicle->v = std::max(0.0, v_next);
   if (vehicle->maneuver) {
-    vehicle->tau += dt_;
+    vehicle->tau += fraction * lateral_progress * dt_;
     if (vehicle->tau >= vehicle->T) {
       vehicle->maneuver = false;
       vehicle->d = 0.0;
@@ -407,10 +425,14 @@ void TrafficModel::Integrate(Vehicle* vehicle) {
       }
     } else {
       vehicle->d = vehicle->profile.Value(vehicle->tau);
-      vehicle->d_rate = vehicle->profile.Rate(vehicle->tau);
-      vehicle->d_accel = vehicle->profile.Accel(vehicle->tau);
+      vehicle->d_rate = lateral_progress * vehicle->profile.Rate(vehicle->tau);
+      vehicle->d_accel = lateral_progress * lateral_progress * vehicle->profile.Accel(vehicle->tau);
     }
   }
+  const double full_offset = std::atan2(vehicle->d_rate, std::max(vehicle->v, kMinHeadingSpeed));
+  vehicle->heading_offset =
+      fraction < 1.0 ? vehicle->heading_offset + fraction * (full_offset - vehicle->heading_offset)
+                     : full_offset;
   if (vehicle->from_lane >= 0) {
     const Lane& from = road_.lane(vehicle->from_lane);
     const LanePoint point =

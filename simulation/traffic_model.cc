@@ -83,6 +83,8 @@ void TrafficModel::TakeOver(Vehicle* vehicle) {
         road_.NeighborAt(lane, d > 0.0 ? Side::kLeft : Side::kRight, p);
     if (!neighbour) break;
     const LanePoint mapped = MapNear(lane, p, d, *neighbour);
+    // Not beside the neighbour's part of the road (a projection clamped to its ends).
+    if (!(mapped.p > 0.0 && mapped.p < road_.lane(*neighbour).length())) break;
     lane = *neighbour;
     p = mapped.p;
     d = mapped.d;
@@ -113,6 +115,7 @@ void TrafficModel::TakeOver(Vehicle* vehicle) {
   const double outward = vehicle->d_rate > 0.0 ? d : -d;
   const std::optional<int> neighbour = road_.NeighborAt(lane, side, p);
   const double T_full = vehicle->driver.lane_change_duration;
+  bool steer = true;
   if (std::abs(vehicle->d_rate) > kChangingLateralSpeed && outward > 0.25 * w && neighbour &&
       !lane_info_[*neighbour].shoulder) {
     // Mid lane change: continue into the neighbour lane.
@@ -128,11 +131,17 @@ void TrafficModel::TakeOver(Vehicle* vehicle) {
     vehicle->T = Clamp(2.0 + std::abs(d), 2.0, T_full);
   } else {
     vehicle->d_rate = 0.0;  // keeps its small offset from the centre (continuous take-over)
-    return;
+    steer = false;
   }
-  vehicle->maneuver = true;
-  vehicle->tau = 0.0;
-  vehicle->profile = Quintic::To0(vehicle->d, vehicle->d_rate, vehicle->T);
+  if (steer) {
+    vehicle->maneuver = true;
+    vehicle->tau = 0.0;
+    vehicle->profile = Quintic::To0(vehicle->d, vehicle->d_rate, vehicle->T);
+  }
+  // The recorded heading, so that the vehicle is where and how it was at the take-over (the
+  // overlap guard's step of length 0); its motion turns it from the next step on.
+  vehicle->heading_offset = std::remainder(
+      s.heading - HeadingAngleFast(road_.lane(vehicle->lane), vehicle->p), 2.0 * M_PI);
 }
 
 void TrafficModel::EnsureDriver(Vehicle* vehicle) {
@@ -152,6 +161,16 @@ bool TrafficModel::EgoOffRecord(const EgoSample* ego, const AgentSample* recorde
   if (recorded_ego == nullptr) return true;
   return std::hypot(ego->x - recorded_ego->x, ego->y - recorded_ego->y) >
          settings_.cascade_deviation;
+}
+
+bool TrafficModel::OnItsLane(const AgentSample& s) const {
+  if (s.lane < 0) return false;
+  const Lane& lane = road_.lane(s.lane);
+  // A located (p, d) that is not where the vehicle is -- a projection clamped to an end of the
+  // lane, or one that jumped to another part of it -- is no state to take over.
+  if (std::abs(s.d) > 0.5 * lane.WidthFast(s.p) + kOffLaneMargin) return false;
+  const Vec2 located = lane.ToGlobalFast(s.p, s.d);
+  return std::hypot(located.x() - s.x, located.y() - s.y) <= kLocatedTolerance;
 }
 
 void TrafficModel::HybridTriggers(const EgoSample* ego, const AgentSample* recorded_ego) {
@@ -198,7 +217,9 @@ void TrafficModel::HybridTriggers(const EgoSample* ego, const AgentSample* recor
         }
       }
     }
-    if (trigger) {
+    if (trigger && !OnItsLane(s)) {
+      vehicle.replay_only = true;  // past its lane's end or off it: the model cannot drive it
+    } else if (trigger) {
       TakeOver(&vehicle);
       any = true;
     }
@@ -220,6 +241,7 @@ void TrafficModel::Admit(const std::vector<AgentSample>& recorded) {
       vehicle.width = s.width;
       vehicle.sample = s;
       vehicle.entry_sample = s;
+      // An entry's projection may be clamped to its lane's start (it enters the map there).
       const bool on_lane =
           s.lane >= 0 && std::abs(s.d) <= 0.5 * road_.lane(s.lane).WidthFast(s.p) + kOffLaneMargin;
       vehicle.replay_only = !on_lane;
@@ -284,8 +306,7 @@ AgentSample TrafficModel::SampleOf(const Vehicle& vehicle) const {
   const Vec2 xy = lane.ToGlobalFast(vehicle.p, vehicle.d);
   const Vec2 h = lane.HeadingFast(vehicle.p);
   const Vec2 n(-h.y(), h.x());
-  const double heading = std::atan2(h.y(), h.x()) +
-                         std::atan2(vehicle.d_rate, std::max(vehicle.v, kMinHeadingSpeed));
+  const double heading = std::atan2(h.y(), h.x()) + vehicle.heading_offset;
   AgentSample s;
   s.track_id = vehicle.track_id;
   s.x = xy.x();
@@ -310,11 +331,11 @@ AgentSample TrafficModel::SampleOf(const Vehicle& vehicle) const {
   return s;
 }
 
-void TrafficModel::Emit(std::vector<AgentSample>* out) {
+void TrafficModel::Emit(std::vector<AgentSample>* out, bool samples_current) {
   out->clear();
   for (Vehicle& vehicle : vehicles_) {
     if (!vehicle.alive || vehicle.pending) continue;
-    if (vehicle.model) vehicle.sample = SampleOf(vehicle);
+    if (vehicle.model && !samples_current) vehicle.sample = SampleOf(vehicle);
     out->push_back(vehicle.sample);
   }
   std::sort(out->begin(), out->end(),
@@ -328,6 +349,10 @@ void TrafficModel::Start(const std::vector<AgentSample>& recorded, const EgoSamp
   t_ = 0.0;
   lane_changes_started_ = 0;
   lane_changes_aborted_ = 0;
+  guard_interventions_ = 0;
+  guard_takeovers_ = 0;
+  guard_held_entries_ = 0;
+  unresolved_overlaps_ = 0;
   Admit(recorded);
   // Taken over at their recorded state (not "entering": every vehicle present at the first frame
   // starts, room or not).
@@ -354,12 +379,14 @@ void TrafficModel::Step(const std::vector<AgentSample>& recorded_next, const Ego
     CheckAbort(&vehicle);
     Decide(&vehicle);
   }
+  before_motion_ = vehicles_;
   for (Vehicle& vehicle : vehicles_) {
     if (vehicle.alive && vehicle.model) Integrate(&vehicle);
   }
   t_ += dt_;
   Admit(recorded_next);
-  Emit(out);
+  unresolved_overlaps_ += SeparateOverlaps(&before_motion_);
+  Emit(out, /*samples_current=*/true);
 }
 
 }  // namespace merge

@@ -59,11 +59,30 @@
 //     aborted (back to the old lane's centre) if a member of the target lane comes within 1 m.
 //  4. Kinematics: the paper's non-ego model (models/vehicle_models.h StepNonEgo: no reversing) in
 //     the Frenet frame of the manoeuvre's target lane, p advancing at v / (1 - d kappa), heading =
-//     lane heading + atan2(d', max(v, 1 m/s)). A vehicle leaves when its lane ends (the map's end).
+//     lane heading + atan2(d', max(v, 1 m/s)). Below 1 m/s a lane change's lateral profile runs
+//     at v / (1 m/s) of its pace: a car at a standstill neither slides sideways nor turns. A
+//     vehicle leaves when its lane ends (the map's end).
+//  5. The overlap guard (issue 33; traffic_overlaps.cc), after every vehicle has moved and the
+//     replayed ones and the entries have taken their recorded samples: no model-driven vehicle
+//     may overlap another vehicle (the ego aside: what happens between the ego and the traffic is
+//     the ego's metrics). For each overlapping pair, an entry of this step is held back (it
+//     waits for room at its entry state); else the vehicle behind (then the other) takes the
+//     largest part of its step, longitudinal and lateral alike, at which it overlaps no one
+//     (bisection; its speed and acceleration become those of the shortened step); a replayed
+//     vehicle that would still drive into a model-driven one is handed to its model from its
+//     state at the step's start. Pairs are scanned again until none is left (at most 8 rounds).
+//     A vehicle replayed in every mode (off every lane, or not located where it is) cannot be
+//     handed over: such an overlap remains and is counted in traffic_collisions (none on the
+//     suite). Every change is counted (guard_interventions: how often IDM/MOBIL alone would have
+//     let vehicles overlap). At a
+//     take-over or a change of reference lane the vehicle keeps its heading on the map, so that
+//     a step of length 0 leaves it exactly where and how it was.
 // The state taken over from a recorded sample: lane, p, d by projection, speed along the lane and
 // lateral speed from the recorded velocity. A vehicle caught mid lane change continues into the
 // neighbour lane (remaining duration from its lateral speed), else it is steered back to its lane
-// centre. A recorded vehicle more than 1.5 m outside every lane is replayed in every mode.
+// centre. A recorded vehicle more than 1.5 m outside every lane is replayed in every mode; so is a
+// replayed vehicle that hybrid would switch (or the overlap guard hand over) while its located
+// lane position is more than 1 m from where it is (a projection clamped to a lane's end).
 // Vehicles entering later appear at their recorded entry state once their bumper gaps in their
 // lane are at least d_min, and the gap ahead also lets them shed their speed towards the vehicle
 // there at comfortable_decel (else they wait at the entry: a queue that has backed up to the
@@ -115,6 +134,8 @@ TrafficDriver DrawTrafficDriver(const TrafficSettings& settings, double recorded
 /// them model-driven (AgentSample::reactive): two replayed vehicles overlapping is a property of
 /// the recording, not a traffic-model defect. Pairs as (smaller id, larger id).
 std::vector<std::pair<int, int>> OverlappingTrafficPairs(const std::vector<AgentSample>& agents);
+/// Pairs of replayed vehicles that overlap in `agents`: the recording's own overlaps.
+std::vector<std::pair<int, int>> OverlappingRecordedPairs(const std::vector<AgentSample>& agents);
 
 /// The reactive / hybrid traffic of one run. Usage (the simulator's): Start with the recorded
 /// vehicles at the first frame, then one Step per simulation step with the recorded vehicles of
@@ -150,6 +171,13 @@ class TrafficModel {
   /// Lane changes started so far (aborted ones included) and aborted.
   int lane_changes_started() const { return lane_changes_started_; }
   int lane_changes_aborted() const { return lane_changes_aborted_; }
+  /// The overlap guard so far: vehicle-steps it changed (a shortened step, a hand-over, an entry
+  /// held back), replayed vehicles it handed to their model, entries it held back, and overlaps
+  /// it could not resolve (summed over steps; see SeparateOverlaps).
+  int guard_interventions() const { return guard_interventions_; }
+  int guard_takeovers() const { return guard_takeovers_; }
+  int guard_held_entries() const { return guard_held_entries_; }
+  int unresolved_overlaps() const { return unresolved_overlaps_; }
 
  private:
   struct Vehicle;
@@ -167,8 +195,19 @@ class TrafficModel {
   double Accelerate(Vehicle* vehicle);
   void Decide(Vehicle* vehicle);
   void CheckAbort(Vehicle* vehicle);
-  void Integrate(Vehicle* vehicle);
+  /// One step of the kinematics; `fraction` < 1: the overlap guard's shortened step (the vehicle
+  /// covers that fraction of its distance and of its lane change's progress).
+  void Integrate(Vehicle* vehicle, double fraction = 1.0);
+  /// The overlap guard, after every vehicle has moved (see the class comment): shortens the step
+  /// of a model-driven vehicle that would overlap another, hands a replayed vehicle that would
+  /// drive into a model-driven one to its model, holds back an entry that would overlap.
+  /// `before` are the vehicles before the step's motion. Returns the overlaps it could not
+  /// resolve (a vehicle replayed in every mode driving into a model-driven one).
+  int SeparateOverlaps(std::vector<Vehicle>* before);
   void HybridTriggers(const EgoSample* ego, const AgentSample* recorded_ego);
+  /// A replayed vehicle's recorded sample that the model can take over mid-run: on its lane
+  /// (within kOffLaneMargin of it) and located where it is (within kLocatedTolerance).
+  bool OnItsLane(const AgentSample& s) const;
   /// The ego is not where the recording has the vehicle it replaced (hybrid's triggers).
   bool EgoOffRecord(const EgoSample* ego, const AgentSample* recorded_ego) const;
   /// The acceleration with which the driver lets the nearest signalling merger on an adjacent
@@ -179,7 +218,9 @@ class TrafficModel {
   /// and, ahead, room to shed its speed at comfortable_decel (model_only: only model-driven
   /// vehicles count).
   bool RoomAtEntry(const Vehicle& vehicle, bool model_only) const;
-  void Emit(std::vector<AgentSample>* out);
+  /// The vehicles now into *out; samples_current: the model-driven vehicles' samples are already
+  /// those of their state (SeparateOverlaps wrote them).
+  void Emit(std::vector<AgentSample>* out, bool samples_current = false);
   AgentSample SampleOf(const Vehicle& vehicle) const;
   bool Reaches(int lane, double p, double d, double extent, Side side) const;
   /// Arc-length offset [m] from `lane` at p to the neighbour lane `other` (cached table).
@@ -216,6 +257,11 @@ class TrafficModel {
   double t_ = 0.0;
   int lane_changes_started_ = 0;
   int lane_changes_aborted_ = 0;
+  std::vector<Vehicle> before_motion_;  // the vehicles before a step's motion (the guard's)
+  int guard_interventions_ = 0;
+  int guard_takeovers_ = 0;
+  int guard_held_entries_ = 0;
+  int unresolved_overlaps_ = 0;
 };
 
 }  // namespace merge

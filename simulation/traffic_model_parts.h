@@ -18,6 +18,9 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kAbortGap = 1.0;  // [m]
 // A recorded vehicle further than this outside every lane is replayed in every mode.
 constexpr double kOffLaneMargin = 1.5;  // [m]
+// A recorded sample whose located (lane, p, d) is further than this from its position cannot be
+// taken over (the model would start it elsewhere).
+constexpr double kLocatedTolerance = 1.0;  // [m]
 // Range in which a driver next to an on-ramp anticipates a merging vehicle ahead.
 constexpr double kMergerRange = 150.0;  // [m]
 // Speed below which the heading is computed as if the vehicle moved at this speed.
@@ -65,6 +68,13 @@ struct Quintic {
   double Accel(double t) const { return t * (6.0 * c3 + t * (12.0 * c4 + t * 20.0 * c5)); }
 };
 
+// A vehicle's reference lane changes (a lane change starts or is aborted): its heading relative to
+// the new lane keeps its heading on the map (lanes near a merge are not parallel).
+inline double HeadingOffsetAcross(double heading_offset, double old_lane_heading,
+                                  double new_lane_heading) {
+  return std::remainder(heading_offset + old_lane_heading - new_lane_heading, 2.0 * M_PI);
+}
+
 }  // namespace traffic_internal
 
 struct TrafficModel::Vehicle {
@@ -83,6 +93,10 @@ struct TrafficModel::Vehicle {
   // Frenet state in `lane` (the target lane while changing).
   int lane = -1;
   double p = 0.0, d = 0.0, v = 0.0, a = 0.0, d_rate = 0.0, d_accel = 0.0;
+  // Heading relative to the lane [rad]: atan2(d_rate, max(v, kMinHeadingSpeed)) after each step;
+  // in a step the overlap guard shortened, it turns only that fraction of the way (a car that
+  // hardly moves hardly turns).
+  double heading_offset = 0.0;
   bool maneuver = false;  // lateral profile towards d = 0 in `lane`
   double tau = 0.0, T = 0.0;
   traffic_internal::Quintic profile;

@@ -3,7 +3,8 @@
 // scenarios, at least 60 per tier, both splits and every regime present; and the recorded human,
 // replayed, succeeds in at least 99 % of them with no at-fault collision (otherwise the miner or
 // the generated data is wrong). With the recorded human as the ego, hybrid traffic is the replay:
-// every vehicle at every frame where the recording has it (issue 33).
+// every vehicle at every frame where the recording has it; and model-driven traffic, reactive or
+// hybrid, never overlaps, with the human and with a rule planner as the ego (issue 33).
 
 #include <gtest/gtest.h>
 
@@ -92,6 +93,43 @@ TEST(SuiteSanityTest, HybridTrafficWithTheRecordedHumanIsTheReplay) {
     }
   }
   EXPECT_GT(frames_compared, 0);
+}
+
+// No vehicle passes through another: traffic_collisions is 0 in every run, reactive (the human and
+// idm_mobil as the ego) and hybrid (idm_mobil; the human there is the replay, tested above).
+TEST(SuiteSanityTest, ModelDrivenTrafficNeverOverlaps) {
+  const auto dir = TempDir("suite_overlaps_" + std::to_string(::getpid()));
+  for (const char* mode : {"reactive", "hybrid"}) {
+    SCOPED_TRACE(mode);
+    const std::string planners =
+        std::string(mode) == "reactive"
+            ? "  - {name: human, type: human}\n  - {name: idm_mobil, type: idm_mobil, "
+              "control_period_s: 0.1}\n"
+            : "  - {name: idm_mobil, type: idm_mobil, control_period_s: 0.1}\n";
+    const std::string yaml = std::string("name: suite_overlaps\nseed: 1\nruns: 1\n") +
+                             "write_traces: false\ntraffic: {mode: " + mode +
+                             "}\nsuite:\n  cache: ../cache/suite\n  manifest: suite/manifest.txt\n"
+                             "scenarios:\n  - {index: ../cache/suite/scenarios/index.csv}\n"
+                             "planners:\n" +
+                             planners;
+    const ExperimentConfig config =
+        ParseExperimentConfig(yaml, kSource / "configs" / "suite_overlaps.yaml");
+    ASSERT_GE(config.scenarios.size(), 300u);
+    RunnerOptions options;
+    options.progress = false;
+    options.jobs = 2;
+    options.out_dir = dir / mode;
+    RunExperiment(config, options);
+    const RunsTable table = ReadRunsCsv(dir / mode / "runs.csv");
+    ASSERT_EQ(table.rows.size(), config.scenarios.size() * config.planners.size());
+    for (std::size_t r = 0; r < table.rows.size(); ++r) {
+      EXPECT_EQ(table.Number(r, "traffic_collisions"), 0.0)
+          << table.Text(r, "planner") << " in " << table.Text(r, "scenario");
+      EXPECT_EQ(table.Number(r, "recorded_overlaps"), 0.0)
+          << table.Text(r, "planner") << " in " << table.Text(r, "scenario");
+    }
+  }
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

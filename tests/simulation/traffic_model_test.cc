@@ -235,6 +235,76 @@ TEST(TrafficModelTest, HybridEntryWaitsBehindAModelDrivenQueue) {
   EXPECT_TRUE(Find(agents, 1)->reactive);
 }
 
+TEST(TrafficModelTest, TheOverlapGuardStopsAFollowerThatCannotBrakeInTime) {
+  // A car at 25 m/s 2.5 m behind a standing one: IDM clamped to 8 m/s^2 needs 39 m to stop. The
+  // guard shortens its steps so that it stops behind the standing car, never in it.
+  const Road road = StraightRoad();
+  const std::unordered_map<int, double> mean_speeds{{1, 0.5}, {2, 25.0}};
+  TrafficModel model(road, kDt, DeterministicReactive(), 7, &mean_speeds);
+  const std::vector<AgentSample> recorded{Car(1, 0, 100.0, 0.0), Car(2, 0, 93.0, 25.0)};
+  std::vector<AgentSample> agents;
+  model.Start(recorded, nullptr, &agents);
+  for (int k = 0; k < 100; ++k) {
+    model.Step(recorded, nullptr, &agents);
+    ASSERT_TRUE(OverlappingTrafficPairs(agents).empty()) << "step " << k;
+  }
+  EXPECT_GT(model.guard_interventions(), 0);
+  EXPECT_EQ(model.unresolved_overlaps(), 0);
+  const AgentSample* follower = Find(agents, 2);
+  const AgentSample* leader = Find(agents, 1);
+  ASSERT_NE(follower, nullptr);
+  ASSERT_NE(leader, nullptr);
+  EXPECT_LT(std::hypot(follower->vx, follower->vy), 1.0);
+  EXPECT_LT(follower->x, leader->x - 4.5);
+}
+
+TEST(TrafficModelTest, TheOverlapGuardHandsAReplayedVehicleToItsModelBeforeItDrivesIntoOne) {
+  // Hybrid: the ego standing just ahead of a standing car switches it to the model (the ego is
+  // its leader); a replayed car whose recording drives through that spot at 10 m/s, never near
+  // enough to the ego to switch, is handed to its model by the guard before it would overlap.
+  const Road road = StraightRoad();
+  const std::unordered_map<int, double> mean_speeds{{1, 0.5}, {3, 10.0}};
+  TrafficSettings settings = DeterministicReactive();
+  settings.mode = TrafficMode::kHybrid;
+  settings.interaction_distance = 5.0;
+  settings.cascade_deviation = 100.0;  // no cascade: the guard alone
+  TrafficModel model(road, kDt, settings, 7, &mean_speeds);
+  EgoSample ego{0.0, 206.5, 0.0, 0.0, 0.0, 0.0, 0.0, 0, 206.5, 0.0, 4.5, 2.0};
+  std::vector<AgentSample> agents;
+  model.Start({Car(1, 0, 200.0, 0.0), Car(3, 0, 150.0, 10.0)}, &ego, &agents);
+  ASSERT_TRUE(Find(agents, 1)->reactive);
+  ASSERT_FALSE(Find(agents, 3)->reactive);
+  for (int k = 0; k < 150; ++k) {
+    const double x3 = 150.0 + 10.0 * (k + 1) * kDt;
+    model.Step({Car(1, 0, 200.0, 0.0), Car(3, 0, x3, 10.0)}, &ego, &agents);
+    ASSERT_TRUE(OverlappingTrafficPairs(agents).empty()) << "step " << k;
+  }
+  EXPECT_EQ(model.guard_takeovers(), 1);
+  ASSERT_NE(Find(agents, 3), nullptr);
+  EXPECT_TRUE(Find(agents, 3)->reactive);
+  EXPECT_LT(Find(agents, 3)->x, 200.0 - 4.5);
+}
+
+TEST(TrafficModelTest, HybridIgnoresAnEgoOnTheRecordedPathOfTheVehicleItReplaced) {
+  // The same ego beside the standing car, but where the recording has the replaced vehicle: the
+  // ego's presence changes nothing, so the car keeps replaying; off its record, it switches.
+  const Road road = StraightRoad();
+  const std::unordered_map<int, double> mean_speeds{{1, 0.5}};
+  TrafficSettings settings = DeterministicReactive();
+  settings.mode = TrafficMode::kHybrid;
+  TrafficModel model(road, kDt, settings, 7, &mean_speeds);
+  EgoSample ego{0.0, 205.0, kWidth, 0.0, 0.0, 0.0, 0.0, 1, 205.0, 0.0, 4.5, 2.0};
+  AgentSample replaced = Car(9, 1, 205.5, 0.0);
+  std::vector<AgentSample> agents;
+  model.Start({Car(1, 0, 200.0, 0.0)}, &ego, &agents, &replaced);
+  EXPECT_FALSE(Find(agents, 1)->reactive);
+  model.Step({Car(1, 0, 200.0, 0.0)}, &ego, &agents, &replaced);
+  EXPECT_FALSE(Find(agents, 1)->reactive);
+  replaced.x = 230.0;  // the ego is 25 m from where the recording has the vehicle it replaced
+  model.Step({Car(1, 0, 200.0, 0.0)}, &ego, &agents, &replaced);
+  EXPECT_TRUE(Find(agents, 1)->reactive);
+}
+
 TEST(TrafficModelTest, DriversAreDrawnReproduciblyFromTheDistributions) {
   TrafficSettings settings;
   const TrafficDriver a = DrawTrafficDriver(settings, 25.0, 99, 3);
