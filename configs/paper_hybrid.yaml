@@ -1,7 +1,8 @@
 # The paper experiment (configs/paper.yaml) with hybrid traffic (issue 9): every other vehicle
 # replays its recorded track until the ego comes within interaction_distance_m of it in its lane or
-# a neighbour lane, then IDM / MOBIL drive it from its state at that moment
-# (simulation/traffic_model.h). Needs the runner's `traffic` key (issue 9).
+# a neighbour lane (or becomes its leader), then IDM / MOBIL drive it from its state at that moment
+# (simulation/traffic_model.h). An ego within cascade_deviation_m of where the recording has the
+# vehicle it replaced triggers nothing (issue 33): the replayed human sees the replay.
 name: paper_hybrid
 seed: 1
 runs: 30

@@ -31,11 +31,13 @@ const std::vector<yaml::EnumName<TrafficMode>>& TrafficModeNames();
 /// file's `traffic` mapping, applied on top: ApplyTrafficOverride). YAML keys carry their units.
 struct TrafficSettings {
   TrafficMode mode = TrafficMode::kReplay;  ///< key mode: replay, reactive, hybrid
-  /// Hybrid: the ego within this centre distance in the vehicle's lane or a neighbour lane
-  /// switches it to the model [m], key interaction_distance_m.
+  /// Hybrid: the ego, off its record, within this centre distance in the vehicle's lane or a
+  /// neighbour lane switches it to the model [m], key interaction_distance_m.
   double interaction_distance = 50.0;
   /// Hybrid cascade: a model-driven leader further than this from its recorded position [m]
-  /// switches its replayed follower within interaction_distance, key cascade_deviation_m.
+  /// switches its replayed follower within interaction_distance, key cascade_deviation_m. The
+  /// same distance tells whether the ego is on its record: within it of where the recording
+  /// has the vehicle it replaced, the ego triggers nothing (it is that vehicle).
   double cascade_deviation = 1.0;
 
   // ---- Per-vehicle distributions (drawn from the run's traffic seed and the track id).
