@@ -36,6 +36,14 @@ TrafficDriver DrawTrafficDriver(const TrafficSettings& settings, double recorded
   return driver;
 }
 
+bool SamplesOverlap(const AgentSample& a, const AgentSample& b) {
+  const double reach = 0.5 * (std::hypot(a.length, a.width) + std::hypot(b.length, b.width));
+  const double dx = a.x - b.x, dy = a.y - b.y;
+  if (dx * dx + dy * dy > reach * reach) return false;
+  return BoxesOverlap(OrientedBox{Vec2(a.x, a.y), a.heading, a.length, a.width},
+                      OrientedBox{Vec2(b.x, b.y), b.heading, b.length, b.width});
+}
+
 namespace {
 
 // Pairs of overlapping vehicles in `agents`: with model_driven, those with at least one
@@ -59,11 +67,7 @@ std::vector<std::pair<int, int>> OverlappingPairs(const std::vector<AgentSample>
       const AgentSample& b = agents[order[w]];
       if (b.x - a.x > ra + max_reach) break;
       if ((a.reactive || b.reactive) != model_driven) continue;
-      const double reach = ra + 0.5 * std::hypot(b.length, b.width);
-      const double dx = a.x - b.x, dy = a.y - b.y;
-      if (dx * dx + dy * dy > reach * reach) continue;
-      if (BoxesOverlap(OrientedBox{Vec2(a.x, a.y), a.heading, a.length, a.width},
-                       OrientedBox{Vec2(b.x, b.y), b.heading, b.length, b.width})) {
+      if (SamplesOverlap(a, b)) {
         pairs.emplace_back(std::min(a.track_id, b.track_id), std::max(a.track_id, b.track_id));
       }
     }

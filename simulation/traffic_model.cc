@@ -163,13 +163,15 @@ bool TrafficModel::EgoOffRecord(const EgoSample* ego, const AgentSample* recorde
          settings_.cascade_deviation;
 }
 
+bool TrafficModel::NearItsLane(const AgentSample& s) const {
+  return s.lane >= 0 && std::abs(s.d) <= 0.5 * road_.lane(s.lane).WidthFast(s.p) + kOffLaneMargin;
+}
+
 bool TrafficModel::OnItsLane(const AgentSample& s) const {
-  if (s.lane < 0) return false;
-  const Lane& lane = road_.lane(s.lane);
   // A located (p, d) that is not where the vehicle is -- a projection clamped to an end of the
   // lane, or one that jumped to another part of it -- is no state to take over.
-  if (std::abs(s.d) > 0.5 * lane.WidthFast(s.p) + kOffLaneMargin) return false;
-  const Vec2 located = lane.ToGlobalFast(s.p, s.d);
+  if (!NearItsLane(s)) return false;
+  const Vec2 located = road_.lane(s.lane).ToGlobalFast(s.p, s.d);
   return std::hypot(located.x() - s.x, located.y() - s.y) <= kLocatedTolerance;
 }
 
@@ -242,8 +244,7 @@ void TrafficModel::Admit(const std::vector<AgentSample>& recorded) {
       vehicle.sample = s;
       vehicle.entry_sample = s;
       // An entry's projection may be clamped to its lane's start (it enters the map there).
-      const bool on_lane =
-          s.lane >= 0 && std::abs(s.d) <= 0.5 * road_.lane(s.lane).WidthFast(s.p) + kOffLaneMargin;
+      const bool on_lane = NearItsLane(s);
       vehicle.replay_only = !on_lane;
       // Reactive: every vehicle enters by the model once there is room. Hybrid: a vehicle
       // enters replayed, unless model-driven vehicles (a queue that backed up further than

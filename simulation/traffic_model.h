@@ -134,6 +134,8 @@ TrafficDriver DrawTrafficDriver(const TrafficSettings& settings, double recorded
 /// them model-driven (AgentSample::reactive): two replayed vehicles overlapping is a property of
 /// the recording, not a traffic-model defect. Pairs as (smaller id, larger id).
 std::vector<std::pair<int, int>> OverlappingTrafficPairs(const std::vector<AgentSample>& agents);
+/// The rectangles of two vehicles overlap (BoxesOverlap, after a test of their circumcircles).
+bool SamplesOverlap(const AgentSample& a, const AgentSample& b);
 /// Pairs of replayed vehicles that overlap in `agents`: the recording's own overlaps.
 std::vector<std::pair<int, int>> OverlappingRecordedPairs(const std::vector<AgentSample>& agents);
 
@@ -205,8 +207,10 @@ class TrafficModel {
   /// resolve (a vehicle replayed in every mode driving into a model-driven one).
   int SeparateOverlaps(std::vector<Vehicle>* before);
   void HybridTriggers(const EgoSample* ego, const AgentSample* recorded_ego);
-  /// A replayed vehicle's recorded sample that the model can take over mid-run: on its lane
-  /// (within kOffLaneMargin of it) and located where it is (within kLocatedTolerance).
+  /// A recorded sample within kOffLaneMargin of its lane (else replayed in every mode).
+  bool NearItsLane(const AgentSample& s) const;
+  /// A replayed vehicle's recorded sample that the model can take over mid-run: NearItsLane and
+  /// located where it is (within kLocatedTolerance).
   bool OnItsLane(const AgentSample& s) const;
   /// The ego is not where the recording has the vehicle it replaced (hybrid's triggers).
   bool EgoOffRecord(const EgoSample* ego, const AgentSample* recorded_ego) const;

@@ -8,7 +8,6 @@
 #include <cmath>
 #include <vector>
 
-#include "models/collision.h"
 #include "simulation/traffic_model.h"
 #include "simulation/traffic_model_parts.h"
 
@@ -17,14 +16,6 @@ namespace merge {
 using namespace traffic_internal;  // NOLINT(build/namespaces): the model's own constants
 
 namespace {
-
-bool SamplesOverlap(const AgentSample& a, const AgentSample& b) {
-  const double reach = 0.5 * (std::hypot(a.length, a.width) + std::hypot(b.length, b.width));
-  const double dx = a.x - b.x, dy = a.y - b.y;
-  if (dx * dx + dy * dy > reach * reach) return false;
-  return BoxesOverlap(OrientedBox{Vec2(a.x, a.y), a.heading, a.length, a.width},
-                      OrientedBox{Vec2(b.x, b.y), b.heading, b.length, b.width});
-}
 
 // `other`'s centre lies ahead of `self` along self's heading.
 bool IsAhead(const AgentSample& other, const AgentSample& self) {
@@ -178,25 +169,19 @@ int TrafficModel::SeparateOverlaps(std::vector<Vehicle>* before) {
     guard_interventions_ += intervened[i];
     if (present[i] && vehicles_[i].model) vehicles_[i].sample = pose[i];  // what Emit writes
   }
-  int unresolved = 0;
-  sort_by_x();
-  for (std::size_t u = 0; u < order.size(); ++u) {
-    const int i = order[u];
-    for (std::size_t w = u + 1; w < order.size(); ++w) {
-      const int j = order[w];
-      if (pose[j].x - pose[i].x >
-          0.5 * std::hypot(vehicles_[i].length, vehicles_[i].width) + max_reach) {
-        break;
-      }
-      if ((vehicles_[i].model || vehicles_[j].model) && SamplesOverlap(pose[i], pose[j])) {
-        ++unresolved;
-        // Only a vehicle that no mode drives (off every lane) can drive into a model-driven one
-        // so that nothing is left to do; every other overlap is the guard's defect.
-        assert(vehicles_[i].replay_only || vehicles_[j].replay_only);
-      }
-    }
+  // What is left: pairs with a model-driven vehicle (its pose is reactive) that still overlap.
+  std::vector<AgentSample> now;
+  for (int i = 0; i < n; ++i) {
+    if (present[i]) now.push_back(pose[i]);
   }
-  return unresolved;
+  const std::vector<std::pair<int, int>> left = OverlappingTrafficPairs(now);
+  for ([[maybe_unused]] const auto& [a, b] : left) {
+    // Only a vehicle that no mode drives (off every lane) can drive into a model-driven one so
+    // that nothing is left to do; every other overlap is the guard's defect.
+    assert(vehicles_[index_of_track_.at(a)].replay_only ||
+           vehicles_[index_of_track_.at(b)].replay_only);
+  }
+  return static_cast<int>(left.size());
 }
 
 }  // namespace merge
