@@ -19,9 +19,13 @@ namespace {
 const LoadedScenario& Scenario(int i) {
   static std::shared_ptr<const LoadedScenario> loaded[4];
   if (!loaded[i]) {
-    loaded[i] = LoadedScenario::Load(LoadScenario(std::filesystem::path(MERGE_SOURCE_DIR) /
-                                                  "configs" / "scenarios" /
-                                                  ("scenario" + std::to_string(i) + ".yaml")));
+    TrafficSettings calibrated;  // the recording's driver calibration comes with it
+    calibrated.mode = TrafficMode::kReactive;
+    RecordingCache recordings;
+    loaded[i] =
+        LoadedScenario::Load(LoadScenario(std::filesystem::path(MERGE_SOURCE_DIR) / "configs" /
+                                          "scenarios" / ("scenario" + std::to_string(i) + ".yaml")),
+                             &recordings, calibrated);
   }
   return *loaded[i];
 }

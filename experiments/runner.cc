@@ -495,11 +495,33 @@ std::vector<std::shared_ptr<const LoadedScenario>> LoadSelectedScenarios(
       });
       if (!needed) continue;
       scenario_slot[spec.name] = scenarios.size();
-      scenarios.push_back(LoadedScenario::Load(spec, &recordings));
+      // Calibrated drivers if any planner variant drives this scenario's traffic by them.
+      const TrafficSettings* traffic = &config.simulation.traffic;
+      for (const PlannerVariant& variant : config.variants) {
+        if (ApplyTrafficOverride(variant.simulation.traffic, spec.traffic).NeedsCalibration()) {
+          traffic = &variant.simulation.traffic;
+        }
+      }
+      scenarios.push_back(LoadedScenario::Load(spec, &recordings, *traffic));
     }
   }
   for (PlannedRun& p : *todo) p.scenario = scenario_slot.at(p.key.scenario);
   return scenarios;
+}
+
+// The per-vehicle calibration of every recording the runs use (calibrated traffic only): one
+// table, the recordings in the order the scenarios name them. No file when no scenario has one.
+void WriteCalibrationReport(const std::vector<std::shared_ptr<const LoadedScenario>>& scenarios,
+                            const std::filesystem::path& file) {
+  std::vector<const DriverCalibration*> calibrations;
+  std::set<std::string> seen;
+  for (const auto& scenario : scenarios) {
+    const DriverCalibration* calibration = scenario->calibration();
+    if (calibration != nullptr && seen.insert(calibration->key).second) {
+      calibrations.push_back(calibration);
+    }
+  }
+  if (!calibrations.empty()) WriteCalibrationCsv(calibrations, file);
 }
 
 // What the manifest records of this invocation.
@@ -637,6 +659,7 @@ std::filesystem::path RunExperiment(const ExperimentConfig& config, const Runner
   const std::vector<std::shared_ptr<const LoadedScenario>> scenarios =
       LoadSelectedScenarios(config, selected, &todo);
   std::filesystem::create_directories(out_dir);
+  WriteCalibrationReport(scenarios, out_dir / "calibration.csv");
   // Start runs.csv afresh, or rewrite the resumed rows (dropping a record cut short).
   WriteRunsCsv(resumed.table, runs_csv);
   if (config.write_traces) {

@@ -68,6 +68,12 @@ void VisitColumns(Metrics& m, Visitor&& visit) {
   visit("traffic_collisions", m.traffic_collisions, false);
   visit("recorded_overlaps", m.recorded_overlaps, false);
   visit("traffic_guard_interventions", m.traffic_guard_interventions, false);
+  visit("traffic_ade_m", m.traffic_ade_m, false);
+  visit("traffic_ade_5s_m", m.traffic_ade_5s_m, false);
+  visit("traffic_ade_10s_m", m.traffic_ade_10s_m, false);
+  visit("traffic_drawn_drivers", m.traffic_drawn_drivers, false);
+  visit("traffic_planned_changes", m.traffic_planned_changes, false);
+  visit("traffic_abandoned_plans", m.traffic_abandoned_plans, false);
   // Planning calls.
   visit("steps", m.steps, false);
   visit("sim_steps", m.sim_steps, false);
@@ -491,6 +497,15 @@ void ComputeTrafficMetrics(const SimulationTrace& trace, const MetricsSettings& 
     m.recorded_overlaps = static_cast<int>(pairs.size());
   }
   m.traffic_guard_interventions = trace.traffic_guard_interventions;
+  double* ade[3] = {&m.traffic_ade_m, &m.traffic_ade_5s_m, &m.traffic_ade_10s_m};
+  for (int h = 0; h < 3; ++h) {
+    *ade[h] = trace.displacement_count[h] > 0
+                  ? trace.displacement_sum[h] / static_cast<double>(trace.displacement_count[h])
+                  : 0.0;
+  }
+  m.traffic_drawn_drivers = trace.traffic_drawn_drivers;
+  m.traffic_planned_changes = trace.traffic_planned_changes;
+  m.traffic_abandoned_plans = trace.traffic_abandoned_plans;
 }
 
 // The planning calls: counts of clamped, overridden, failed and late calls; planning times.

@@ -197,6 +197,17 @@ struct RunMetrics {
   /// (trace.traffic_guard_interventions): how often IDM/MOBIL alone would have let vehicles
   /// overlap. 0 in replay.
   int traffic_guard_interventions = 0;
+  /// Average displacement of the other vehicles from their records [m] (trace.
+  /// displacement_sum / displacement_count: every vehicle and frame where the record has it,
+  /// replayed vehicles counting 0) over the run, its first 5 s and its first 10 s. 0 in replay.
+  double traffic_ade_m = 0.0;
+  double traffic_ade_5s_m = 0.0;
+  double traffic_ade_10s_m = 0.0;
+  /// Calibrated / fitted drivers (traffic key drivers): model-driven vehicles that got a drawn
+  /// driver (no usable fit), recorded lane changes started as planned, plans given up for MOBIL.
+  int traffic_drawn_drivers = 0;
+  int traffic_planned_changes = 0;
+  int traffic_abandoned_plans = 0;
 
   // --- Planning calls and timing ---
   int steps = 0;               ///< planning calls (plan_calls.size())

@@ -62,7 +62,8 @@ ObservationFeatureSettings Features(int nearest_vehicles, int lane_samples, doub
 std::unique_ptr<EnvCore> EnvOn(const ScenarioSpec& spec, EnvOptions options) {
   std::shared_ptr<const LoadedScenario> scenario;
   try {
-    scenario = LoadedScenario::Load(spec);
+    RecordingCache recordings;
+    scenario = LoadedScenario::Load(spec, &recordings, options.settings.traffic);
   } catch (const std::runtime_error& error) {
     throw py::value_error(error.what());
   }

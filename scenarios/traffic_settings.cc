@@ -59,6 +59,26 @@ const std::vector<yaml::EnumName<TrafficMode>>& TrafficModeNames() {
   return names;
 }
 
+const char* ToString(TrafficDrivers drivers) {
+  switch (drivers) {
+    case TrafficDrivers::kCalibrated:
+      return "calibrated";
+    case TrafficDrivers::kFitted:
+      return "fitted";
+    case TrafficDrivers::kDrawn:
+      return "drawn";
+  }
+  return "unknown";
+}
+
+const std::vector<yaml::EnumName<TrafficDrivers>>& TrafficDriversNames() {
+  static const std::vector<yaml::EnumName<TrafficDrivers>> names = {
+      {"calibrated", TrafficDrivers::kCalibrated},
+      {"fitted", TrafficDrivers::kFitted},
+      {"drawn", TrafficDrivers::kDrawn}};
+  return names;
+}
+
 IdmParams TrafficSettings::Idm(double v_des, double tau) const {
   IdmParams idm;
   idm.a_max = a_max;

@@ -27,10 +27,28 @@ std::optional<TrafficMode> ParseTrafficMode(std::string_view text);
 /// The YAML name table of TrafficMode.
 const std::vector<yaml::EnumName<TrafficMode>>& TrafficModeNames();
 
+/// Who drives a model-driven vehicle (key drivers, issue 33):
+///   calibrated  its own calibration (simulation/driver_calibration.h): the car-following
+///               parameters and reaction delay fitted to its recorded trajectory, plus what the
+///               fit does not explain of its record (the recorded acceleration minus the model's
+///               on the recorded states), and its recorded lane changes as its plan. In the
+///               recorded situation it drives as recorded; where the situation differs (the ego
+///               is not where the human was) it responds by the fitted IDM's difference.
+///   fitted      the same fit and plan without the residual: the best pure IDM of each vehicle.
+///   drawn       a driver drawn from the distributions below (robustness studies: traffic that
+///               behaves like the population, not like the recording).
+/// A vehicle that cannot be fitted (too short, erratic) gets a drawn driver in every case.
+enum class TrafficDrivers { kCalibrated, kFitted, kDrawn };
+/// "calibrated", "fitted", "drawn".
+const char* ToString(TrafficDrivers drivers);
+const std::vector<yaml::EnumName<TrafficDrivers>>& TrafficDriversNames();
+
 /// The traffic of an experiment (config key `traffic`), overridable per scenario (the scenario
 /// file's `traffic` mapping, applied on top: ApplyTrafficOverride). YAML keys carry their units.
 struct TrafficSettings {
   TrafficMode mode = TrafficMode::kReplay;  ///< key mode: replay, reactive, hybrid
+  /// key drivers: calibrated, fitted, drawn
+  TrafficDrivers drivers = TrafficDrivers::kCalibrated;
   /// Hybrid: the ego, off its record, within this centre distance in the vehicle's lane or a
   /// neighbour lane switches it to the model [m], key interaction_distance_m.
   double interaction_distance = 50.0;
@@ -90,6 +108,11 @@ struct TrafficSettings {
   ClampedNormalDistribution yield_decel{1.5, 0.5, 0.5, 3.0};
   YieldingSettings yielding_params;  ///< keys yield_range_m ... zipper_zone_m
 
+  /// Model-driven traffic with calibrated or fitted drivers: the scenario must bring its
+  /// recording's calibration (LoadedScenario::Load with the traffic settings).
+  bool NeedsCalibration() const {
+    return mode != TrafficMode::kReplay && drivers != TrafficDrivers::kDrawn;
+  }
   /// The IDM of a driver with the given desired speed [m/s] and headway [s].
   IdmParams Idm(double v_des, double tau) const;
   /// True if every field is usable; otherwise false with *error naming the key.
@@ -98,6 +121,7 @@ struct TrafficSettings {
   template <typename Archive>
   void Serialize(Archive* a) {
     a->VisitEnum("mode", &mode, TrafficModeNames());
+    a->VisitEnum("drivers", &drivers, TrafficDriversNames());
     a->Visit("interaction_distance_m", &interaction_distance, yaml::Positive());
     a->Visit("cascade_deviation_m", &cascade_deviation, yaml::Positive());
     a->Visit("desired_speed_factor", &desired_speed_factor);

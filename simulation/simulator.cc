@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <optional>
 #include <random>
 #include <set>
@@ -13,6 +14,7 @@
 #include "models/collision.h"
 #include "models/vehicle_models.h"
 #include "recordings/lanelet2/road_builder.h"
+#include "simulation/recorded_locations.h"
 
 namespace merge {
 
@@ -29,31 +31,11 @@ const char* ToString(TerminationReason reason) {
 
 class LoadedScenarioBuilder {
  public:
-  static std::shared_ptr<LoadedScenario> Build(const ScenarioSpec& spec, RecordingCache* cache);
+  static std::shared_ptr<LoadedScenario> Build(const ScenarioSpec& spec, RecordingCache* cache,
+                                               bool calibrate);
 };
 
 namespace {
-
-// The lane and lane coordinates of a recorded vehicle: the lane of its first recorded lanelet if
-// that lanelet is in the map (hinting the projection with lonLaneletPos), else the nearest lane.
-LanePoint LocateOnRoad(const Road& road, const std::unordered_map<std::int64_t, int>& lane_of,
-                       const TrackRow& row, int* lane) {
-  const Vec2 xy(row.x_center, row.y_center);
-  for (std::size_t i = 0; i < row.lanelet_id.size(); ++i) {
-    const auto it = lane_of.find(row.lanelet_id[i]);
-    if (it == lane_of.end()) continue;
-    const Lane& candidate = road.lane(it->second);
-    double hint = 0.0;
-    for (const LaneletSpan& span : candidate.lanelets()) {
-      if (span.lanelet_id == row.lanelet_id[i]) {
-        hint = span.from_p + (i < row.lon_lanelet_pos.size() ? row.lon_lanelet_pos[i] : 0.0);
-      }
-    }
-    *lane = it->second;
-    return candidate.ProjectNear(xy, hint, 15.0);
-  }
-  return road.ProjectToNearestLane(xy, lane);
-}
 
 // splitmix64: decorrelates nearby seeds.
 std::uint64_t Mix(std::uint64_t x) {
@@ -99,12 +81,13 @@ CollisionEvent Classify(double t, const AgentSample& other, const EgoSample& ego
 }  // namespace
 
 std::shared_ptr<LoadedScenario> LoadedScenarioBuilder::Build(const ScenarioSpec& spec,
-                                                             RecordingCache* cache) {
+                                                             RecordingCache* cache,
+                                                             bool calibrate) {
   auto scenario = std::make_shared<LoadedScenario>();
   scenario->spec_ = spec;
   RecordingCache own;
-  const std::shared_ptr<const Recording> recording =
-      (cache != nullptr ? cache : &own)->Get(spec.dataset.files);
+  if (cache == nullptr) cache = &own;
+  const std::shared_ptr<const Recording> recording = cache->Get(spec.dataset.files);
   const RecordingMeta& meta = recording->meta();
   scenario->frame_rate_ = meta.frame_rate;
   scenario->road_ =
@@ -117,10 +100,7 @@ std::shared_ptr<LoadedScenario> LoadedScenarioBuilder::Build(const ScenarioSpec&
     throw std::runtime_error(fmt::format("{}: ego track {} has no row at start_frame {}", where,
                                          spec.ego_track_id, spec.start_frame));
   }
-  std::unordered_map<std::int64_t, int> lane_of;
-  for (const Lane& lane : scenario->road_.lanes()) {
-    for (const LaneletSpan& span : lane.lanelets()) lane_of[span.lanelet_id] = lane.index();
-  }
+  const LaneOfLanelet lane_of = LanesOfLanelets(scenario->road_);
   int lane = -1;
   const LanePoint start = LocateOnRoad(scenario->road_, lane_of, *ego_row, &lane);
   const double speed = std::hypot(ego_row->x_velocity, ego_row->y_velocity);
@@ -185,16 +165,27 @@ std::shared_ptr<LoadedScenario> LoadedScenarioBuilder::Build(const ScenarioSpec&
       }
     }
   }
+  if (calibrate) {
+    scenario->calibration_ =
+        cache->Calibration(spec.dataset.files, spec.dataset.map, scenario->road_);
+  }
   return scenario;
 }
 
 std::shared_ptr<const LoadedScenario> LoadedScenario::Load(const ScenarioSpec& spec) {
-  return LoadedScenarioBuilder::Build(spec, nullptr);
+  return LoadedScenarioBuilder::Build(spec, nullptr, false);
 }
 
 std::shared_ptr<const LoadedScenario> LoadedScenario::Load(const ScenarioSpec& spec,
                                                            RecordingCache* cache) {
-  return LoadedScenarioBuilder::Build(spec, cache);
+  return LoadedScenarioBuilder::Build(spec, cache, false);
+}
+
+std::shared_ptr<const LoadedScenario> LoadedScenario::Load(const ScenarioSpec& spec,
+                                                           RecordingCache* cache,
+                                                           const TrafficSettings& traffic) {
+  const bool calibrate = ApplyTrafficOverride(traffic, spec.traffic).NeedsCalibration();
+  return LoadedScenarioBuilder::Build(spec, cache, calibrate);
 }
 
 std::shared_ptr<const Recording> RecordingCache::Get(const RecordingFiles& files) {
@@ -204,6 +195,15 @@ std::shared_ptr<const Recording> RecordingCache::Get(const RecordingFiles& files
     tracks_ = files.tracks;
   }
   return recording_;
+}
+
+std::shared_ptr<const DriverCalibration> RecordingCache::Calibration(
+    const RecordingFiles& files, const std::filesystem::path& map, const Road& road) {
+  if (calibration_ == nullptr || files.tracks != calibrated_tracks_) {
+    calibration_ = LoadOrCalibrateDrivers(files.tracks, map, *Get(files), road);
+    calibrated_tracks_ = files.tracks;
+  }
+  return calibration_;
 }
 
 ClosedLoopSimulation::ClosedLoopSimulation(const LoadedScenario& scenario,
@@ -235,8 +235,16 @@ ClosedLoopSimulation::ClosedLoopSimulation(const LoadedScenario& scenario,
   } else {
     trace_.ego.push_back(SampleOf(0.0, ego_, hold_));
   }
+  if (traffic_.NeedsCalibration() && scenario.calibration() == nullptr) {
+    throw std::invalid_argument(fmt::format(
+        "{}: traffic {} with drivers: calibrated needs the recording's driver calibration; load "
+        "the scenario with its traffic settings (LoadedScenario::Load(spec, cache, traffic)) or "
+        "set drivers: drawn",
+        scenario.spec().source_file.string(), ToString(traffic_.mode)));
+  }
   if (traffic_.mode != TrafficMode::kReplay) {
-    model_.emplace(road, dt_, traffic_, settings.traffic_seed, &scenario.track_mean_speed());
+    model_.emplace(road, dt_, traffic_, settings.traffic_seed, &scenario.track_mean_speed(),
+                   scenario.calibration(), scenario.spec().start_frame);
     model_->Start(RecordedAt(0), with_ego_ ? &trace_.ego.back() : nullptr, &agents_,
                   RecordedHumanAt(0));
     trace_.others.push_back(agents_);
@@ -307,6 +315,29 @@ void ClosedLoopSimulation::CheckTraffic(double t) {
   if (!model_) return;  // replayed vehicles only: nothing but the recording's overlaps
   for (const auto& [a, b] : OverlappingTrafficPairs(trace_.others.back())) {
     if (colliding_pairs_.insert({a, b}).second) trace_.traffic_collisions.push_back({t, a, b});
+  }
+  trace_.traffic_drawn_drivers = model_->drawn_drivers();
+  trace_.traffic_planned_changes = model_->planned_changes();
+  trace_.traffic_abandoned_plans = model_->abandoned_plans();
+  // Displacement from the record (both lists are sorted by track id).
+  const std::vector<AgentSample>& record =
+      scenario_->replay()[static_cast<std::size_t>(std::lround(t / dt_))];
+  const std::vector<AgentSample>& simulated = trace_.others.back();
+  double sum = 0.0;
+  long count = 0;
+  std::size_t r = 0;
+  for (const AgentSample& s : simulated) {
+    while (r < record.size() && record[r].track_id < s.track_id) ++r;
+    if (r == record.size()) break;
+    if (record[r].track_id != s.track_id) continue;
+    sum += std::hypot(s.x - record[r].x, s.y - record[r].y);
+    ++count;
+  }
+  const std::array<double, 3> horizon = {std::numeric_limits<double>::infinity(), 5.0, 10.0};
+  for (int h = 0; h < 3; ++h) {
+    if (t > horizon[h] + 0.5 * dt_) continue;
+    trace_.displacement_sum[h] += sum;
+    trace_.displacement_count[h] += count;
   }
 }
 

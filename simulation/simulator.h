@@ -18,9 +18,10 @@
 
 #include "models/road.h"
 #include "recordings/exid/exid_recording.h"
+#include "scenarios/scenario.h"
+#include "simulation/driver_calibration.h"
 #include "simulation/lane_end_guard.h"
 #include "simulation/observation.h"
-#include "scenarios/scenario.h"
 #include "simulation/trace.h"
 #include "simulation/traffic_model.h"
 
@@ -70,10 +71,17 @@ struct SimulationSettings {
 class RecordingCache {
  public:
   std::shared_ptr<const Recording> Get(const RecordingFiles& files);
+  /// The calibrated drivers of the recording (LoadOrCalibrateDrivers: from its cache file, else
+  /// fitted), kept while consecutive scenarios use the same recording.
+  std::shared_ptr<const DriverCalibration> Calibration(const RecordingFiles& files,
+                                                       const std::filesystem::path& map,
+                                                       const Road& road);
 
  private:
   std::filesystem::path tracks_;
   std::shared_ptr<const Recording> recording_;
+  std::filesystem::path calibrated_tracks_;
+  std::shared_ptr<const DriverCalibration> calibration_;
 };
 
 /// A scenario loaded once and shared read-only by all its runs. It keeps what the runs need
@@ -88,6 +96,11 @@ class LoadedScenario {
   /// As Load, taking the recording from `cache`.
   static std::shared_ptr<const LoadedScenario> Load(const ScenarioSpec& spec,
                                                     RecordingCache* cache);
+  /// As Load, for runs in `traffic` (the experiment's, before the scenario's override): when the
+  /// effective traffic is model-driven with calibrated drivers (TrafficSettings::
+  /// NeedsCalibration), the recording's driver calibration comes with the scenario.
+  static std::shared_ptr<const LoadedScenario> Load(const ScenarioSpec& spec, RecordingCache* cache,
+                                                    const TrafficSettings& traffic);
 
   const ScenarioSpec& spec() const { return spec_; }
   const Road& road() const { return road_; }
@@ -119,6 +132,10 @@ class LoadedScenario {
   /// speeds are drawn around it).
   const std::unordered_map<int, double>& track_mean_speed() const { return track_mean_speed_; }
 
+  /// The drivers calibrated to the recording (nullptr unless loaded for calibrated traffic).
+  const DriverCalibration* calibration() const { return calibration_.get(); }
+  std::shared_ptr<const DriverCalibration> shared_calibration() const { return calibration_; }
+
   /// Pairs of replayed vehicles that overlap in the recording itself (each pair at its first
   /// contact, t = frames since the start frame x the frame period): a property of the recording,
   /// reported in every mode as trace.recorded_overlaps up to the run's end.
@@ -137,6 +154,7 @@ class LoadedScenario {
   std::vector<RecordedEgo> recorded_ego_;
   std::unordered_map<int, double> track_mean_speed_;
   std::vector<TrafficCollisionEvent> recorded_overlaps_;
+  std::shared_ptr<const DriverCalibration> calibration_;
   friend class LoadedScenarioBuilder;
 };
 

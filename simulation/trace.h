@@ -114,6 +114,17 @@ struct SimulationTrace {
   /// shortened step, a replayed vehicle handed to its model, an entry held back;
   /// TrafficModel::SeparateOverlaps). 0 in replay.
   int traffic_guard_interventions = 0;
+  /// With calibrated or fitted drivers: the model-driven vehicles that got a drawn driver (no
+  /// usable fit), the recorded lane changes started as planned, and plans given up for MOBIL.
+  int traffic_drawn_drivers = 0;
+  int traffic_planned_changes = 0;
+  int traffic_abandoned_plans = 0;
+  /// How far the other vehicles are from their records [m]: the sum of the distances between
+  /// each vehicle and its recorded position at the same frame, over every vehicle and frame
+  /// where both exist (replayed vehicles count with 0), and the number of such vehicle-frames;
+  /// over the whole run, its first 5 s and its first 10 s. ADE = sum / count (0 in replay).
+  std::array<double, 3> displacement_sum{};
+  std::array<long, 3> displacement_count{};
 };
 
 }  // namespace merge

@@ -36,6 +36,19 @@ TrafficDriver DrawTrafficDriver(const TrafficSettings& settings, double recorded
   return driver;
 }
 
+TrafficDriver CalibratedTrafficDriver(const TrafficSettings& settings, const CalibratedDriver& fit,
+                                      double recorded_mean_speed, std::uint64_t traffic_seed,
+                                      int track_id, bool with_residual) {
+  TrafficDriver driver = DrawTrafficDriver(settings, recorded_mean_speed, traffic_seed, track_id);
+  driver.idm = fit.idm;
+  driver.desired_speed_factor = fit.idm.v_des / std::max(recorded_mean_speed, 1.0);
+  driver.calibrated = true;
+  driver.reaction_delay = fit.reaction_delay;
+  driver.plan = &fit.lane_changes;
+  driver.residual = with_residual ? &fit : nullptr;
+  return driver;
+}
+
 bool SamplesOverlap(const AgentSample& a, const AgentSample& b) {
   const double reach = 0.5 * (std::hypot(a.length, a.width) + std::hypot(b.length, b.width));
   const double dx = a.x - b.x, dy = a.y - b.y;

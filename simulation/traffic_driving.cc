@@ -90,6 +90,21 @@ void TrafficModel::BuildMembership(const EgoSample* ego) {
       if (InOldLane(vehicle)) {
         AddEntry(vehicle.from_lane, vehicle.p_from, vehicle.v, vehicle.length, i);
       }
+      // Not changing lanes but still reaching into a neighbour lane (taken over off its lane
+      // centre, steering back): a member of it, as a recorded vehicle there is (and as the
+      // driver calibration counts it).
+      vehicles_[i].reach_lane = -1;
+      if (vehicle.from_lane < 0) {
+        for (const Side side : {Side::kLeft, Side::kRight}) {
+          if (!Reaches(vehicle.lane, vehicle.p, vehicle.d, 0.5 * vehicle.width, side)) continue;
+          const std::optional<int> neighbour = road_.NeighborAt(vehicle.lane, side, vehicle.p);
+          if (!neighbour) continue;
+          const LanePoint mapped = MapNear(vehicle.lane, vehicle.p, vehicle.d, *neighbour);
+          AddEntry(*neighbour, mapped.p, vehicle.v, vehicle.length, i);
+          vehicles_[i].reach_lane = *neighbour;
+          vehicles_[i].p_reach = mapped.p;
+        }
+      }
       continue;
     }
     const AgentSample& s = vehicle.sample;
@@ -182,6 +197,9 @@ double TrafficModel::Accelerate(Vehicle* vehicle) {
   };
   follow(vehicle->lane, vehicle->p);
   if (InOldLane(*vehicle)) follow(vehicle->from_lane, vehicle->p_from);
+  if (vehicle->from_lane < 0 && vehicle->reach_lane >= 0) {
+    follow(vehicle->reach_lane, vehicle->p_reach);
+  }
   const LaneInfo& info = lane_info_[vehicle->lane];
   if (vehicle->from_lane < 0 && info.dead_end) {
     const double gap = info.deadline - vehicle->p - 0.5 * vehicle->length;
@@ -194,12 +212,37 @@ double TrafficModel::Accelerate(Vehicle* vehicle) {
   if (settings_.yielding && vehicle->from_lane < 0 && !info.dead_end) {
     int merger = kNoVehicle;
     const double a = YieldToMerger(*vehicle, self, &merger);
-    if (a < acceleration) {
+    // A driver with its record's residual already yields as it did to the recorded mergers;
+    // what is new is an ego that is not where the recorded human was.
+    const bool new_merger =
+        vehicle->driver.residual == nullptr || (merger == kEgo && ego_off_record_);
+    if (a < acceleration && new_merger) {
       acceleration = a;
       binding = merger;
     }
   }
-  vehicle->a = Clamp(acceleration, -settings_.max_decel, settings_.a_max);
+  // The reaction delay of a calibrated driver: the acceleration perceived `delay` steps ago,
+  // unless what it perceives now asks for an emergency braking (driver_calibration.h: the same
+  // rule the fit assumed).
+  double applied = acceleration;
+  const int delay = std::min(kMaxDelayFrames,
+                             static_cast<int>(std::lround(vehicle->driver.reaction_delay / dt_)));
+  if (delay > 0) {
+    constexpr int kRing = kMaxDelayFrames + 1;
+    vehicle->perceived[vehicle->perceived_count % kRing] = acceleration;
+    ++vehicle->perceived_count;
+    const int oldest = std::max(0, vehicle->perceived_count - 1 - delay);
+    applied = vehicle->perceived[oldest % kRing];
+    if (acceleration < kEmergencyDecel) applied = std::min(applied, acceleration);
+  }
+  const double a_max = vehicle->driver.calibrated ? idm.a_max : settings_.a_max;
+  vehicle->a = Clamp(applied, -settings_.max_decel, a_max);
+  if (vehicle->driver.residual != nullptr) {
+    // What the fit does not explain of the record (as the calibration computed it: after the
+    // clamp), within physical limits.
+    vehicle->a = Clamp(vehicle->a + vehicle->driver.residual->ResidualAt(CurrentFrame()),
+                       -settings_.max_decel, kMaxTrafficAccel);
+  }
   vehicle->follows_ego = binding == kEgo;
   return acceleration;
 }
@@ -235,7 +278,96 @@ double TrafficModel::YieldToMerger(const Vehicle& vehicle, int self, int* merger
   return best;
 }
 
+bool TrafficModel::ChangeIsSafe(const Vehicle& vehicle, int self, int target,
+                                const LanePoint& point) const {
+  const double L = vehicle.length, v = vehicle.v;
+  const Neighbour leader = Ahead(target, point.p, self);
+  const Neighbour follower = Behind(target, point.p, self);
+  const double gap_front = leader.exists() ? leader.p - point.p - 0.5 * (leader.length + L) : kInf;
+  const double gap_rear =
+      follower.exists() ? point.p - follower.p - 0.5 * (follower.length + L) : kInf;
+  if (gap_front < settings_.min_change_gap || gap_rear < settings_.min_change_gap) return false;
+  const IdmParams& idm = vehicle.driver.idm;
+  if (leader.exists() && IdmAcceleration(v, leader.v, gap_front, idm) < -settings_.b_safe) {
+    return false;
+  }
+  return !follower.exists() ||
+         IdmOf(follower.vehicle, follower.v, v, gap_rear) >= -settings_.b_safe;
+}
+
+void TrafficModel::StartLaneChange(Vehicle* vehicle, int target, double T) {
+  const int self = static_cast<int>(vehicle - vehicles_.data());
+  const int lane = vehicle->lane;
+  const double p = vehicle->p;
+  const LanePoint point = MapNear(lane, p, vehicle->d, target);
+  vehicle->heading_offset =
+      HeadingOffsetAcross(vehicle->heading_offset, HeadingAngleFast(road_.lane(lane), p),
+                          HeadingAngleFast(road_.lane(target), point.p));
+  vehicle->from_lane = lane;
+  vehicle->p_from = p;
+  vehicle->d_from = vehicle->d;
+  vehicle->lane = target;
+  vehicle->p = point.p;
+  vehicle->d = point.d;
+  vehicle->maneuver = true;
+  vehicle->tau = 0.0;
+  vehicle->T = T;
+  vehicle->profile = Quintic::To0(vehicle->d, vehicle->d_rate, T);
+  ++lane_changes_started_;
+  // Visible to the decisions that follow in this step.
+  std::vector<Entry>& entries = lanes_[target];
+  const Entry entry{vehicle->p, vehicle->v, vehicle->length, self};
+  entries.insert(std::upper_bound(entries.begin(), entries.end(), entry,
+                                  [](const Entry& x, const Entry& y) {
+                                    return x.p != y.p ? x.p < y.p : x.vehicle < y.vehicle;
+                                  }),
+                 entry);
+}
+
+bool TrafficModel::FollowPlan(Vehicle* vehicle) {
+  const TrafficDriver& driver = vehicle->driver;
+  if (!driver.calibrated || vehicle->plan_abandoned) return false;
+  const std::vector<RecordedLaneChange>& plan = *driver.plan;
+  const int frame = CurrentFrame();
+  const auto abandon = [&] {
+    vehicle->plan_abandoned = true;
+    ++abandoned_plans_;
+    return false;
+  };
+  while (vehicle->next_plan < plan.size()) {
+    const RecordedLaneChange& change = plan[vehicle->next_plan];
+    if (change.start_frame > frame) return true;  // not yet due: keeps its lane, as recorded
+    const bool busy = vehicle->from_lane >= 0 || vehicle->maneuver;
+    if (vehicle->lane == change.to_lane) {  // under way (a take-over mid change) or there
+      ++vehicle->next_plan;
+      continue;
+    }
+    if (busy) return true;  // steering back to its lane centre first
+    if (vehicle->lane != change.from_lane) return abandon();  // the plan no longer fits
+    const double late = (frame - change.start_frame) * dt_;
+    if (late > kPlanPatience) return abandon();
+    const double p = vehicle->p;
+    const Side side = road_.NeighborAt(vehicle->lane, Side::kLeft, p) == change.to_lane
+                          ? Side::kLeft
+                          : Side::kRight;
+    if (road_.NeighborAt(vehicle->lane, side, p) != change.to_lane) return true;  // not beside it
+    const int self = static_cast<int>(vehicle - vehicles_.data());
+    LanePoint point;
+    point.p = p + Offset(vehicle->lane, p, change.to_lane);
+    if (!(point.p > 0.0 && point.p < road_.lane(change.to_lane).length())) return true;
+    if (!ChangeIsSafe(*vehicle, self, change.to_lane, point)) return true;  // waits
+    StartLaneChange(vehicle, change.to_lane, std::max(2.0, change.duration - late));
+    ++planned_changes_;
+    ++vehicle->next_plan;
+    return true;
+  }
+  // Every recorded change done: its lane is kept as recorded, except on a lane that ends (the
+  // record left the map before it merged), where MOBIL's mandatory change decides.
+  return !lane_info_[vehicle->lane].dead_end;
+}
+
 void TrafficModel::Decide(Vehicle* vehicle) {
+  if (FollowPlan(vehicle)) return;
   if (vehicle->from_lane >= 0 || vehicle->maneuver || t_ + 1e-9 < vehicle->next_decision) return;
   vehicle->next_decision += settings_.decision_period;
   if (t_ - vehicle->last_change_end < settings_.min_time_between_changes) return;
@@ -267,7 +399,6 @@ void TrafficModel::Decide(Vehicle* vehicle) {
   const Neighbour old_follower = Behind(lane, p, self);
   double best_incentive = -kInf;
   int best_target = -1;
-  LanePoint best_point;
   for (const Side side : {Side::kLeft, Side::kRight}) {
     const bool mandatory = info.dead_end && side == info.to_continuation;
     if (info.dead_end && !mandatory) continue;
@@ -324,34 +455,10 @@ void TrafficModel::Decide(Vehicle* vehicle) {
     if (decision.incentive > best_incentive) {
       best_incentive = decision.incentive;
       best_target = *target;
-      best_point = point;
     }
   }
   if (best_target < 0) return;
-  best_point = MapNear(lane, p, vehicle->d, best_target);
-
-  vehicle->heading_offset =
-      HeadingOffsetAcross(vehicle->heading_offset, HeadingAngleFast(road_.lane(lane), p),
-                          HeadingAngleFast(road_.lane(best_target), best_point.p));
-  vehicle->from_lane = lane;
-  vehicle->p_from = p;
-  vehicle->d_from = vehicle->d;
-  vehicle->lane = best_target;
-  vehicle->p = best_point.p;
-  vehicle->d = best_point.d;
-  vehicle->maneuver = true;
-  vehicle->tau = 0.0;
-  vehicle->T = T;
-  vehicle->profile = Quintic::To0(vehicle->d, vehicle->d_rate, T);
-  ++lane_changes_started_;
-  // Visible to the decisions that follow in this step.
-  std::vector<Entry>& entries = lanes_[best_target];
-  const Entry entry{vehicle->p, v, L, self};
-  entries.insert(std::upper_bound(entries.begin(), entries.end(), entry,
-                                  [](const Entry& x, const Entry& y) {
-                                    return x.p != y.p ? x.p < y.p : x.vehicle < y.vehicle;
-                                  }),
-                 entry);
+  StartLaneChange(vehicle, best_target, T);
 }
 
 void TrafficModel::CheckAbort(Vehicle* vehicle) {
@@ -384,6 +491,11 @@ void TrafficModel::CheckAbort(Vehicle* vehicle) {
   vehicle->profile = Quintic::To0(vehicle->d, vehicle->d_rate, vehicle->T);
   vehicle->maneuver = true;
   ++lane_changes_aborted_;
+  // A calibrated driver whose recorded change failed leaves the rest to MOBIL.
+  if (vehicle->driver.calibrated && !vehicle->plan_abandoned) {
+    vehicle->plan_abandoned = true;
+    ++abandoned_plans_;
+  }
 }
 
 void TrafficModel::Integrate(Vehicle* vehicle, double fraction) {

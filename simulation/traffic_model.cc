@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "models/vehicle_models.h"
+#include "simulation/traffic_lanes.h"
 #include "simulation/traffic_model_parts.h"
 
 namespace merge {
@@ -17,8 +18,15 @@ using namespace traffic_internal;  // NOLINT(build/namespaces): the model's own 
 
 TrafficModel::TrafficModel(const Road& road, double dt, const TrafficSettings& settings,
                            std::uint64_t traffic_seed,
-                           const std::unordered_map<int, double>* mean_speeds)
-    : road_(road), dt_(dt), settings_(settings), seed_(traffic_seed), mean_speeds_(mean_speeds) {
+                           const std::unordered_map<int, double>* mean_speeds,
+                           const DriverCalibration* calibration, int start_frame)
+    : road_(road),
+      dt_(dt),
+      settings_(settings),
+      seed_(traffic_seed),
+      mean_speeds_(mean_speeds),
+      calibration_(settings.drivers != TrafficDrivers::kDrawn ? calibration : nullptr),
+      start_frame_(start_frame) {
   std::string error;
   if (!settings_.IsValid(&error)) throw std::invalid_argument(error);
   if (settings_.mode == TrafficMode::kReplay) {
@@ -29,30 +37,13 @@ TrafficModel::TrafficModel(const Road& road, double dt, const TrafficSettings& s
   lane_info_.resize(road_.num_lanes());
   lanes_.resize(road_.num_lanes());
   offsets_.resize(static_cast<std::size_t>(road_.num_lanes() * road_.num_lanes()));
+  const std::vector<LaneEnd> ends = FindLaneEnds(road_, settings_.usable_lane_width);
   for (int l = 0; l < road_.num_lanes(); ++l) {
     LaneInfo& info = lane_info_[l];
-    const Lane& lane = road_.lane(l);
     info.shoulder = road_.attributes(l).is_shoulder;
-    if (!road_.attributes(l).ends) continue;
-    for (const Side side : {Side::kLeft, Side::kRight}) {
-      const NeighborInterval* last = nullptr;
-      for (const NeighborInterval& interval : road_.neighbors(l)) {
-        if (interval.side == side && interval.change_allowed &&
-            (last == nullptr || interval.to_p > last->to_p)) {
-          last = &interval;
-        }
-      }
-      if (last == nullptr || last->to_p < lane.length() - kEndReach) continue;
-      const LanePoint end = road_.MapToLane(l, lane.length(), 0.0, last->neighbor);
-      if (road_.lane(last->neighbor).length() - end.p < kMinContinuation) continue;
-      double usable = lane.length();
-      while (usable > 0.0 && lane.WidthFast(usable) < settings_.usable_lane_width) {
-        usable -= Lane::kTableStep;
-      }
-      info.dead_end = true;
-      info.to_continuation = side;
-      info.deadline = std::min(last->to_p, usable);
-    }
+    info.dead_end = ends[l].dead_end;
+    info.to_continuation = ends[l].to_continuation;
+    info.deadline = ends[l].deadline;
   }
 }
 
@@ -106,6 +97,17 @@ void TrafficModel::TakeOver(Vehicle* vehicle) {
   vehicle->model = true;
   vehicle->pending = false;
   vehicle->sample = s;
+  vehicle->perceived_count = 0;
+  // The plan's changes that the record has already crossed are behind the driver (one under way
+  // is continued below, as any lane change caught in the middle).
+  vehicle->next_plan = 0;
+  if (vehicle->driver.plan != nullptr) {
+    const int frame = CurrentFrame();
+    const std::vector<RecordedLaneChange>& plan = *vehicle->driver.plan;
+    while (vehicle->next_plan < plan.size() && plan[vehicle->next_plan].cross_frame <= frame) {
+      ++vehicle->next_plan;
+    }
+  }
   // Staggered decisions: a fixed phase per track in [0, decision_period).
   const double phase = std::fmod(0.618034 * static_cast<double>(std::abs(vehicle->track_id)), 1.0);
   vehicle->next_decision = t_ + settings_.decision_period * phase;
@@ -152,8 +154,20 @@ void TrafficModel::EnsureDriver(Vehicle* vehicle) {
     const auto it = mean_speeds_->find(vehicle->track_id);
     if (it != mean_speeds_->end()) mean = it->second;
   }
-  vehicle->driver = DrawTrafficDriver(settings_, mean, seed_, vehicle->track_id);
+  const CalibratedDriver* fit =
+      calibration_ != nullptr ? calibration_->Find(vehicle->track_id) : nullptr;
+  if (fit != nullptr && fit->fitted()) {
+    vehicle->driver = CalibratedTrafficDriver(settings_, *fit, mean, seed_, vehicle->track_id,
+                                              settings_.drivers == TrafficDrivers::kCalibrated);
+  } else {
+    vehicle->driver = DrawTrafficDriver(settings_, mean, seed_, vehicle->track_id);
+    drawn_drivers_ += settings_.drivers != TrafficDrivers::kDrawn ? 1 : 0;
+  }
   vehicle->has_driver = true;
+}
+
+int TrafficModel::CurrentFrame() const {
+  return start_frame_ + static_cast<int>(std::lround(t_ / dt_));
 }
 
 bool TrafficModel::EgoOffRecord(const EgoSample* ego, const AgentSample* recorded_ego) const {
@@ -354,6 +368,10 @@ void TrafficModel::Start(const std::vector<AgentSample>& recorded, const EgoSamp
   guard_takeovers_ = 0;
   guard_held_entries_ = 0;
   unresolved_overlaps_ = 0;
+  drawn_drivers_ = 0;
+  planned_changes_ = 0;
+  abandoned_plans_ = 0;
+  ego_off_record_ = EgoOffRecord(ego, recorded_ego);
   Admit(recorded);
   // Taken over at their recorded state (not "entering": every vehicle present at the first frame
   // starts, room or not).
@@ -364,12 +382,15 @@ void TrafficModel::Start(const std::vector<AgentSample>& recorded, const EgoSamp
   if (settings_.mode == TrafficMode::kHybrid) HybridTriggers(ego, recorded_ego);
   for (Vehicle& vehicle : vehicles_) {
     if (vehicle.alive && vehicle.model) Accelerate(&vehicle);
+    // The first Step perceives this frame again: the reaction delay counts from there.
+    vehicle.perceived_count = 0;
   }
   Emit(out);
 }
 
 void TrafficModel::Step(const std::vector<AgentSample>& recorded_next, const EgoSample* ego,
                         std::vector<AgentSample>* out, const AgentSample* recorded_ego) {
+  ego_off_record_ = EgoOffRecord(ego, recorded_ego);
   BuildMembership(ego);
   if (settings_.mode == TrafficMode::kHybrid) HybridTriggers(ego, recorded_ego);
   for (Vehicle& vehicle : vehicles_) {

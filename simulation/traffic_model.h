@@ -88,11 +88,23 @@
 // there at comfortable_decel (else they wait at the entry: a queue that has backed up to the
 // map's start would otherwise be run into).
 //
-// Driver parameters are drawn per vehicle from the settings' distributions with a generator seeded
-// by (traffic seed, track id) alone: a vehicle gets the same driver whatever the mode, the planner
-// or the other vehicles (paired comparisons), and the runs of an experiment differ the way
-// drivers do. Desired speed = the vehicle's recorded mean speed (over its whole track) times a
-// drawn factor; time headway and politeness drawn; the rest shared.
+// Drivers (key drivers, issue 33). calibrated (the default): each vehicle's IDM parameters and
+// reaction delay are fitted to its own recording (simulation/driver_calibration.h); its
+// acceleration is the fitted model's -- the one it perceived `reaction_delay` ago unless what it
+// perceives now asks for more than kEmergencyDecel -- plus the record's residual (what the fit
+// does not explain), so that a vehicle whose situation is the recorded one drives as recorded;
+// its recorded lane changes are its plan: each starts at its recorded time (over its recorded
+// duration) once ChangeIsSafe, and after kPlanPatience of waiting, an aborted change or a lane
+// the plan does not fit, MOBIL decides for the rest of the run. A driver with its residual yields
+// (yielding.h) only to an ego off its record: its record already holds how it yielded to the
+// recorded mergers. fitted: the same without the residual. drawn: parameters drawn per vehicle
+// from the settings' distributions with a generator seeded by (traffic seed, track id) alone --
+// a vehicle gets the same driver whatever the mode, the planner or the other vehicles (paired
+// comparisons), and the runs of an experiment differ the way drivers do; desired speed = the
+// vehicle's recorded mean speed (over its whole track) times a drawn factor; time headway and
+// politeness drawn; the rest shared. A vehicle without a usable fit gets a drawn driver in every
+// case (counted: drawn_drivers). Politeness, yield deceleration and MOBIL's change duration are
+// always the drawn ones.
 //
 // Cost: O(n log n) per step for n vehicles plus a few lane projections per lane change (Lane
 // *Fast tables elsewhere); see benchmarks/traffic_benchmark.cc.
@@ -108,9 +120,10 @@
 #include "models/idm.h"
 #include "models/mobil.h"
 #include "models/road.h"
+#include "scenarios/traffic_settings.h"
+#include "simulation/driver_calibration.h"
 #include "simulation/trace.h"
 #include "utilities/yaml_fields.h"
-#include "scenarios/traffic_settings.h"
 
 namespace merge {
 
@@ -119,8 +132,16 @@ struct TrafficDriver {
   IdmParams idm;
   MobilParams mobil;                  ///< preferred side / bias set per decision
   double lane_change_duration = 4.5;  ///< [s]
-  double desired_speed_factor = 1.0;  ///< the drawn factor (idm.v_des / recorded mean speed)
+  double desired_speed_factor = 1.0;  ///< idm.v_des / recorded mean speed
   double yield_decel = 1.5;           ///< accepted to let a merger in [m/s^2] (yielding.h)
+  /// Calibrated to its recording (driver_calibration.h): idm and reaction_delay fitted, and its
+  /// recorded lane changes as its plan (owned by the calibration, which outlives the model).
+  bool calibrated = false;
+  double reaction_delay = 0.0;  ///< [s]
+  const std::vector<RecordedLaneChange>* plan = nullptr;
+  /// drivers: calibrated: the fit's residual (CalibratedDriver::residual) is added to the
+  /// model's acceleration; nullptr otherwise.
+  const CalibratedDriver* residual = nullptr;
 };
 
 /// The driver of track `track_id` in the run with `traffic_seed`: a generator seeded by
@@ -129,6 +150,13 @@ struct TrafficDriver {
 /// to >= 1).
 TrafficDriver DrawTrafficDriver(const TrafficSettings& settings, double recorded_mean_speed,
                                 std::uint64_t traffic_seed, int track_id);
+
+/// The calibrated driver of track `track_id`: DrawTrafficDriver's (politeness, yield_decel, the
+/// duration of a change MOBIL starts: the same draws) with the fitted IDM, reaction delay and
+/// lane-change plan of `fit` (which must outlive the driver), and its residual with_residual.
+TrafficDriver CalibratedTrafficDriver(const TrafficSettings& settings, const CalibratedDriver& fit,
+                                      double recorded_mean_speed, std::uint64_t traffic_seed,
+                                      int track_id, bool with_residual);
 
 /// Pairs of vehicles that overlap in `agents` (BoxesOverlap of their rectangles), at least one of
 /// them model-driven (AgentSample::reactive): two replayed vehicles overlapping is a property of
@@ -147,8 +175,11 @@ class TrafficModel {
   /// `mean_speeds` maps a track id to its recorded mean speed [m/s] (a track missing from it uses
   /// its speed when it is taken over); the road and the map must outlive the model. Throws
   /// std::invalid_argument if settings are invalid or the mode is replay.
+  /// With drivers: calibrated, `calibration` holds the recording's fits (nullptr: every driver
+  /// drawn) and `start_frame` is the recording frame of the first step (the plans' clock).
   TrafficModel(const Road& road, double dt, const TrafficSettings& settings,
-               std::uint64_t traffic_seed, const std::unordered_map<int, double>* mean_speeds);
+               std::uint64_t traffic_seed, const std::unordered_map<int, double>* mean_speeds,
+               const DriverCalibration* calibration = nullptr, int start_frame = 0);
   ~TrafficModel();
   TrafficModel(const TrafficModel&) = delete;
   TrafficModel& operator=(const TrafficModel&) = delete;
@@ -180,6 +211,12 @@ class TrafficModel {
   int guard_takeovers() const { return guard_takeovers_; }
   int guard_held_entries() const { return guard_held_entries_; }
   int unresolved_overlaps() const { return unresolved_overlaps_; }
+  /// With drivers: calibrated, the vehicles that got a drawn driver (no usable fit).
+  int drawn_drivers() const { return drawn_drivers_; }
+  /// Planned (recorded) lane changes started, and plans given up for MOBIL (the recorded change
+  /// was unsafe for longer than kPlanPatience, or no longer fitted the vehicle's lane).
+  int planned_changes() const { return planned_changes_; }
+  int abandoned_plans() const { return abandoned_plans_; }
 
  private:
   struct Vehicle;
@@ -196,6 +233,16 @@ class TrafficModel {
   double IdmOf(int vehicle, double v, double v_lead, double gap) const;
   double Accelerate(Vehicle* vehicle);
   void Decide(Vehicle* vehicle);
+  /// A calibrated driver's recorded lane changes: starts the one that is due when it is safe.
+  /// Returns false when MOBIL decides instead (a drawn driver, or a plan given up).
+  bool FollowPlan(Vehicle* vehicle);
+  /// Whether a change of `vehicle` (index self) into `target` at `point` keeps bumper gaps of
+  /// min_change_gap and asks neither the new follower nor the driver for more than b_safe.
+  bool ChangeIsSafe(const Vehicle& vehicle, int self, int target, const LanePoint& point) const;
+  /// Starts a lane change into `target` (MapNear's point) over T seconds.
+  void StartLaneChange(Vehicle* vehicle, int target, double T);
+  /// The recording frame of the current step.
+  int CurrentFrame() const;
   void CheckAbort(Vehicle* vehicle);
   /// One step of the kinematics; `fraction` < 1: the overlap guard's shortened step (the vehicle
   /// covers that fraction of its distance and of its lane change's progress).
@@ -214,6 +261,8 @@ class TrafficModel {
   bool OnItsLane(const AgentSample& s) const;
   /// The ego is not where the recording has the vehicle it replaced (hybrid's triggers).
   bool EgoOffRecord(const EgoSample* ego, const AgentSample* recorded_ego) const;
+  /// The ego of this step is off its record (set by Start and Step).
+  bool ego_off_record_ = false;
   /// The acceleration with which the driver lets the nearest signalling merger on an adjacent
   /// acceleration lane in (yielding.h), +inf if none; *merger: the merger's vehicle index.
   double YieldToMerger(const Vehicle& vehicle, int self, int* merger) const;
@@ -239,6 +288,8 @@ class TrafficModel {
   TrafficSettings settings_;
   std::uint64_t seed_;
   const std::unordered_map<int, double>* mean_speeds_;
+  const DriverCalibration* calibration_;
+  int start_frame_;
   IdmParams generic_idm_;  // for replayed vehicles and the ego as followers in MOBIL
 
   // Per lane: whether it is a dead end beside a continuing lane, towards which side, and the
@@ -266,6 +317,9 @@ class TrafficModel {
   int guard_takeovers_ = 0;
   int guard_held_entries_ = 0;
   int unresolved_overlaps_ = 0;
+  int drawn_drivers_ = 0;
+  int planned_changes_ = 0;
+  int abandoned_plans_ = 0;
 };
 
 }  // namespace merge

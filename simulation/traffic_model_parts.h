@@ -4,6 +4,7 @@
 // life cycle (start, step, take-over, entry, output) is traffic_model.cc; lane membership, leaders,
 // IDM, MOBIL decisions and kinematics are traffic_driving.cc.
 
+#include <array>
 #include <cmath>
 #include <limits>
 
@@ -25,15 +26,19 @@ constexpr double kLocatedTolerance = 1.0;  // [m]
 constexpr double kMergerRange = 150.0;  // [m]
 // Speed below which the heading is computed as if the vehicle moved at this speed.
 constexpr double kMinHeadingSpeed = 1.0;  // [m/s]
-// A lane "ends beside a continuing lane" if its last change-allowed interval reaches to within
-// this of its end and the neighbour continues at least kMinContinuation beyond.
-constexpr double kEndReach = 30.0;         // [m]
-constexpr double kMinContinuation = 50.0;  // [m]
 // Lateral state below which a taken-over vehicle keeps its offset instead of steering back.
 constexpr double kCentred = 0.05;  // [m], [m/s]
 // A recorded vehicle is mid lane change when it moves outwards faster than this beyond a quarter
 // of its lane's width.
 constexpr double kChangingLateralSpeed = 0.3;  // [m/s]
+
+// A calibrated driver waits this long for its recorded lane change to become safe, then MOBIL
+// decides.
+constexpr double kPlanPatience = 3.0;  // [s]
+// The largest acceleration of a calibrated driver with its record's residual [m/s^2].
+constexpr double kMaxTrafficAccel = 6.0;
+// The longest reaction delay the perception ring holds [frames].
+constexpr int kMaxDelayFrames = 31;
 
 // Sampling step of the lane-to-lane offset tables of MapNear.
 constexpr double kOffsetStep = 10.0;  // [m]
@@ -101,10 +106,20 @@ struct TrafficModel::Vehicle {
   double tau = 0.0, T = 0.0;
   traffic_internal::Quintic profile;
   int from_lane = -1;  // lane being left (member of it too) while changing lanes
+  // Not changing lanes, the neighbour lane it reaches into (BuildMembership), and its p there.
+  int reach_lane = -1;
+  double p_reach = 0.0;
   double p_from = 0.0, d_from = 0.0;
   double last_change_end = -traffic_internal::kInf;
   double next_decision = 0.0;
   bool follows_ego = false;
+  // Reaction delay: the accelerations perceived at the last steps (a ring), the newest at
+  // perceived_count - 1.
+  std::array<double, traffic_internal::kMaxDelayFrames + 1> perceived{};
+  int perceived_count = 0;
+  // The calibrated driver's plan: the next recorded lane change, and whether MOBIL took over.
+  std::size_t next_plan = 0;
+  bool plan_abandoned = false;
 };
 
 struct TrafficModel::Entry {

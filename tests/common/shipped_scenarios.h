@@ -6,6 +6,7 @@
 #include <string>
 
 #include "scenarios/scenario.h"
+#include "simulation/simulator.h"
 
 namespace merge::testing {
 
@@ -13,7 +14,12 @@ namespace merge::testing {
 inline std::shared_ptr<const LoadedScenario> LoadShippedScenario(int index) {
   const std::filesystem::path file = std::filesystem::path(MERGE_SOURCE_DIR) / "configs" /
                                      "scenarios" / ("scenario" + std::to_string(index) + ".yaml");
-  return LoadedScenario::Load(LoadScenario(file));
+  // With its recording's driver calibration (fitted once, then read from the dataset's
+  // calibration folder), so that the scenario runs in every traffic mode.
+  TrafficSettings calibrated;
+  calibrated.mode = TrafficMode::kReactive;
+  RecordingCache recordings;
+  return LoadedScenario::Load(LoadScenario(file), &recordings, calibrated);
 }
 
 }  // namespace merge::testing

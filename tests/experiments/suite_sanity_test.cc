@@ -74,7 +74,8 @@ TEST(SuiteSanityTest, HybridTrafficWithTheRecordedHumanIsTheReplay) {
   int frames_compared = 0;
   for (const ScenarioSpec& spec : config.scenarios) {
     SCOPED_TRACE(spec.name);
-    const std::shared_ptr<const LoadedScenario> scenario = LoadedScenario::Load(spec, &cache);
+    const std::shared_ptr<const LoadedScenario> scenario =
+        LoadedScenario::Load(spec, &cache, settings.traffic);
     const SimulationTrace trace = RunClosedLoop(*scenario, settings, Controller(), 1);
     ASSERT_EQ(trace.traffic, "hybrid");
     EXPECT_TRUE(trace.collisions.empty());
