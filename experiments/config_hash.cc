@@ -75,6 +75,7 @@ std::string ExperimentConfigToYaml(const ExperimentConfig& config) {
       << yaml::FormatDouble(config.control_period);
   EmitSettings(out, config.simulation);
   out << YAML::Key << "write_traces" << YAML::Value << config.write_traces;
+  out << YAML::Key << "realism" << YAML::Value << config.realism;
   out << YAML::Key << "reference" << YAML::Value << config.ReferenceVariant();
   out << YAML::Key << "scenarios" << YAML::Value << YAML::BeginSeq;
   for (const auto& path : config.scenario_files) out << path.string();

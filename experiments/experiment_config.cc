@@ -128,6 +128,7 @@ struct ConfigFields {
     a->Visit("observation_noise", &noise);
     a->Visit("vehicle_limits", &limits);
     a->Visit("write_traces", &config->write_traces);
+    a->Visit("realism", &config->realism);
     a->Visit("lane_end_guard", &config->simulation.lane_end_guard);
     a->Visit("traffic", &config->simulation.traffic);
     a->Visit("reference", &config->reference);
@@ -186,6 +187,10 @@ ExperimentConfig LoadExperimentDocument(const YAML::Node& document,
   ConfigFields fields{&config};
   yaml::YamlLocations locations(file.string());
   yaml::LoadYamlNode(document, "", &locations, &fields);
+  if (config.realism && !config.write_traces) {
+    locations.Fail("realism", "write_traces: true (realism scores the runs' traces)",
+                   "realism: true with write_traces: false");
+  }
 
   if (fields.suite) {
     // The suite's files are made by the first command that needs them (scenarios/suite).

@@ -13,6 +13,7 @@
 //   observation_noise: {position_variance: 0.01, velocity_variance: 0.01, heading_variance: 0}
 //   vehicle_limits: {a_min_mps2: -4, a_max_mps2: 2, dtheta_max_deg: 5}
 //   write_traces: true
+//   realism: false              # true: realism.csv/.md, WOSAC-style, from the traces
 //   lane_end_guard: true        # the simulator's last-resort lane-end check (default true;
 //                               # simulation/lane_end_guard.h), counted in safety_overrides
 //   traffic: {mode: replay}     # or reactive / hybrid (scenarios/traffic_settings.h)
@@ -148,6 +149,9 @@ struct ExperimentConfig {
   double control_period = 1.0;            ///< [s]
   SimulationSettings simulation;          ///< noise, limits, sensing range, v_des
   bool write_traces = true;
+  /// Score the traffic's realism at the end (experiments/realism_report.h: realism.csv/.md);
+  /// needs write_traces. Not part of the config hash (it changes no run).
+  bool realism = false;
   std::string reference;                  ///< compare.md reference variant ("" if not given)
   std::vector<std::filesystem::path> scenario_files;  ///< resolved against the config's folder
   std::vector<ScenarioSource> scenario_sources;       ///< the `scenarios` entries as given

@@ -7,6 +7,7 @@ Firefox and keeps working when the folder is moved or mailed. It holds
 
   - the summary table by scenario, tier (where runs.csv has a `tier` column) and planner,
     sortable (click a header) and filterable (text box), from summary.csv;
+  - the realism of the traffic from realism.csv, when the folder has one;
   - the paired comparison table from compare.csv;
   - the figures of RESULTS_DIR/figures/*.png (plot_results), inline;
   - a replay: pick scenario, planner and run and see the road (the map's lane boundaries), every
@@ -293,7 +294,27 @@ def build(report):
     page = page.replace("@INDEX@", script_json(index))
     page = page.replace("@DATA@", data_html)
     page = page.replace("@FIGURES@", figures_html)
+    page = page.replace("@REALISM@", realism_html(report.dir))
     return page
+
+
+def realism_html(directory):
+    """The realism table (realism.csv, written by run_experiment with `realism: true` or by
+    score_realism) as a section of the page; empty without the file."""
+    path = os.path.join(directory, "realism.csv")
+    if not os.path.exists(path):
+        return ""
+    columns = ["variant", "traffic", "rollouts", "vehicles", "kinematic", "interactive", "map",
+               "meta"]
+    rows = read_csv(path)
+    head = "".join(f"<th>{html.escape(c)}</th>" for c in columns)
+    body = "".join("<tr>" + "".join(f"<td>{html.escape(r.get(c, ''))}</td>" for c in columns) +
+                   "</tr>" for r in rows)
+    return ("<section id=\"realism-section\">\n  <h2>Realism of the traffic</h2>\n"
+            "  <p class=\"note\">WOSAC-style: the likelihood of the record under the rollouts "
+            "(kinematic 0.20, interactive 0.45, map 0.35 of the meta score); the recorded log "
+            "scored against itself is the reference (metrics/realism.h).</p>\n"
+            f"  <div class=\"scroll\"><table><tr>{head}</tr>{body}</table></div>\n</section>")
 
 
 def main(argv=None):

@@ -25,6 +25,7 @@
 #include "experiments/isolation.h"
 #include "experiments/manifest.h"
 #include "experiments/progress.h"
+#include "experiments/realism_report.h"
 #include "experiments/runs_table.h"
 #include "experiments/tables.h"
 #include "metrics/run_metrics.h"
@@ -696,6 +697,7 @@ std::filesystem::path RunExperiment(const ExperimentConfig& config, const Runner
   tables.reference = options.reference.empty() ? config.ReferenceVariant() : options.reference;
   const PaperTableOptions paper = config.PaperTables();
   WriteTables(final_runs, out_dir, tables, &paper);
+  if (config.realism) WriteRealism(scenarios, out_dir);
   manifest.Finish(final_runs);
   return out_dir;
 }
