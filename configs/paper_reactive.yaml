@@ -20,7 +20,11 @@ write_traces: true
 traffic:                       # TrafficSettings (simulation/traffic_model.h); unlisted keys keep defaults
   mode: reactive
   interaction_distance_m: 50   # hybrid: switch to the model when the ego is this close
-  # Per-vehicle drivers, drawn from each run's traffic seed (TrafficSeed(seed, scenario, run)):
+  # drivers: calibrated (the default): each vehicle's IDM, reaction delay and lane changes are
+  # fitted to its own recording (simulation/driver_calibration.h); the distributions below give
+  # its politeness and the duration of a change MOBIL starts, and the whole driver of a vehicle
+  # without a usable fit (drivers: drawn uses them for every vehicle). Drawn from each run's
+  # traffic seed (TrafficSeed(seed, scenario, run)):
   desired_speed_factor: {mean: 1.0, sd: 0.05, min: 0.85, max: 1.2}  # x recorded mean speed
   time_headway_s: {mean: 1.2, sd: 0.3, min: 0.6, max: 2.2}
   politeness: {mean: 0.3, sd: 0.15, min: 0.0, max: 1.0}
