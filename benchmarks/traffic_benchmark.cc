@@ -10,8 +10,9 @@
 #include <vector>
 
 #include "scenarios/scenario.h"
-#include "utilities/seeds.h"
 #include "simulation/simulator.h"
+#include "tests/common/straight_road.h"
+#include "utilities/seeds.h"
 
 namespace merge {
 namespace {
@@ -31,21 +32,7 @@ const LoadedScenario& Scenario(int i) {
 }
 
 // A straight two-lane road of 2 km; lane 0 at y = 0, lane 1 at y = 3.75, p = x.
-Road StraightRoad() {
-  std::vector<Vec2> right, middle, left;
-  for (double x = 0.0; x <= 2000.0; x += 10.0) {
-    right.emplace_back(x, -1.875);
-    middle.emplace_back(x, 1.875);
-    left.emplace_back(x, 5.625);
-  }
-  std::vector<Lane> lanes;
-  lanes.push_back(Lane::FromBoundaries(0, middle, right, 100));
-  lanes.push_back(Lane::FromBoundaries(1, left, middle, 101));
-  std::vector<std::vector<NeighborInterval>> neighbors(2);
-  neighbors[0].push_back(NeighborInterval{Side::kLeft, 1, 0.0, lanes[0].length(), true});
-  neighbors[1].push_back(NeighborInterval{Side::kRight, 0, 0.0, lanes[1].length(), true});
-  return Road(std::move(lanes), std::vector<LaneAttributes>(2), std::move(neighbors));
-}
+Road StraightRoad() { return testing::StraightTwoLaneRoad(2000.0); }
 
 // range(0) vehicles, half per lane, 900 m of road, 500 steps of 0.04 s (20 s), reactive.
 void BM_TrafficModel500Steps(benchmark::State& state) {

@@ -135,7 +135,8 @@ void WriteRealism(const std::vector<std::shared_ptr<const LoadedScenario>>& scen
     }
     const double dt = scenario->frame_period();
     const int frames = static_cast<int>(scenario->replay().size());
-    TrafficFrames log = ReadOthers(dir / "others.csv", dt, frames);
+    const TrafficFrames recorded = ReadOthers(dir / "others.csv", dt, frames);
+    TrafficFrames log = recorded;
     if (std::filesystem::exists(dir / "recorded_ego.csv")) {
       AddEgo(dir / "recorded_ego.csv", dt, &log);
     }
@@ -150,7 +151,7 @@ void WriteRealism(const std::vector<std::shared_ptr<const LoadedScenario>>& scen
       if (fresh) it->second = RealismScenario{&scenario->road(), dt, log, {}};
       TrafficFrames rollout = std::filesystem::exists(dir / (stem + "_others.csv"))
                                   ? ReadOthers(dir / (stem + "_others.csv"), dt, frames)
-                                  : ReadOthers(dir / "others.csv", dt, frames);  // replay
+                                  : recorded;  // a replay run's traffic is the recording
       if (std::filesystem::exists(dir / (stem + ".csv"))) {
         AddEgo(dir / (stem + ".csv"), dt, &rollout);
       }

@@ -11,6 +11,7 @@
 #include <limits>
 #include <optional>
 #include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "simulation/recorded_locations.h"
@@ -313,7 +314,8 @@ std::vector<RecordedLaneChange> LaneChanges(const Recording& recording, const Ro
 CalibratedDriver CalibrateTrack(const Recording& recording, int track_index,
                                 const std::vector<Located>& located,
                                 const std::vector<std::array<Lead, 3>>& leads,
-                                const std::vector<int>& num_leads, const Road& road,
+                                const std::vector<int>& num_leads,
+                                std::vector<RecordedLaneChange> lane_changes,
                                 const std::vector<LaneEnd>& lane_ends,
                                 const CalibrationSettings& settings) {
   const TrackColumns& rows = recording.rows();
@@ -322,7 +324,7 @@ CalibratedDriver CalibrateTrack(const Recording& recording, int track_index,
   CalibratedDriver driver;
   driver.track_id = recording.tracks()[track_index].track_id;
   driver.frames = static_cast<int>(range.size());
-  driver.lane_changes = LaneChanges(recording, road, located, range.begin, range.end);
+  driver.lane_changes = std::move(lane_changes);
   if (static_cast<double>(range.size()) * dt < settings.min_duration_s || range.size() < 3) {
     driver.status = CalibrationStatus::kTooShort;
     return driver;
@@ -495,8 +497,8 @@ DriverCalibration CalibrateDrivers(const Recording& recording, const Road& road,
   std::vector<int> num_leads;
   FindLeaders(recording, road, located, changing_to, &leads, &num_leads);
   for (int t = 0; t < static_cast<int>(recording.tracks().size()); ++t) {
-    calibration.drivers.push_back(
-        CalibrateTrack(recording, t, located, leads, num_leads, road, lane_ends, settings));
+    calibration.drivers.push_back(CalibrateTrack(recording, t, located, leads, num_leads,
+                                                 std::move(changes[t]), lane_ends, settings));
   }
   std::sort(
       calibration.drivers.begin(), calibration.drivers.end(),

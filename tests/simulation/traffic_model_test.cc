@@ -4,6 +4,7 @@
 // reproducibly from the configured distributions, overlapping vehicles are found, and the
 // settings read strictly from YAML, also as a scenario's `traffic` override.
 #include "simulation/traffic_model.h"
+#include "tests/common/straight_road.h"
 
 #include <cmath>
 #include <filesystem>
@@ -26,21 +27,7 @@ constexpr double kWidth = 3.75;
 constexpr double kLength = 1000.0;
 
 // Lane 0 (right) has its centreline at y = 0, lane 1 (left) at y = kWidth; p = x.
-Road StraightRoad() {
-  std::vector<Vec2> right, middle, left;
-  for (double x = 0.0; x <= kLength; x += 10.0) {
-    right.emplace_back(x, -0.5 * kWidth);
-    middle.emplace_back(x, 0.5 * kWidth);
-    left.emplace_back(x, 1.5 * kWidth);
-  }
-  std::vector<Lane> lanes;
-  lanes.push_back(Lane::FromBoundaries(0, middle, right, 100));
-  lanes.push_back(Lane::FromBoundaries(1, left, middle, 101));
-  std::vector<std::vector<NeighborInterval>> neighbors(2);
-  neighbors[0].push_back(NeighborInterval{Side::kLeft, 1, 0.0, lanes[0].length(), true});
-  neighbors[1].push_back(NeighborInterval{Side::kRight, 0, 0.0, lanes[1].length(), true});
-  return Road(std::move(lanes), std::vector<LaneAttributes>(2), std::move(neighbors));
-}
+Road StraightRoad() { return testing::StraightTwoLaneRoad(kLength, kWidth); }
 
 AgentSample Car(int track_id, int lane, double x, double v) {
   AgentSample s;
