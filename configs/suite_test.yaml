@@ -40,6 +40,12 @@ planners:
   - name: pomdp_abt
     label: POMDP-ABT
     type: pomdp_abt
+  - name: pomdp_abt_congestion   # issue 22's additions for congestion (configs/suite_congested.yaml)
+    label: POMDP-ABT (congestion)
+    type: pomdp_abt
+    params:
+      actions: {dtheta_reference_speed_mps: 20, brake_for_leader: true}
+      yielding: {enabled: true}
   - name: mpc
     label: MPC
     type: mpc

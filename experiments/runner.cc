@@ -218,6 +218,7 @@ std::string FailureRowText(const RunKey& key, const std::string& config_hash, co
   RunMetrics metrics;
   metrics.outcome = RunOutcome::kPlannerError;
   metrics.planner_error = true;
+  metrics.ego_failure = true;
   metrics.min_ttc_s = RunMetrics::kNaN;
   metrics.min_thw_s = RunMetrics::kNaN;
   metrics.min_gap_m = RunMetrics::kNaN;

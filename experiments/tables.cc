@@ -21,9 +21,9 @@ namespace tables_internal {
 
 // The boolean metrics of runs.csv: summarised as rates with Wilson intervals.
 const std::set<std::string>& RateColumns() {
-  static const std::set<std::string> kRates = {"success",   "merged",        "collision",
-                                               "at_fault_collision", "off_road",
-                                               "planner_error", "comfortable"};
+  static const std::set<std::string> kRates = {
+      "success",       "merged",      "collision",         "at_fault_collision", "off_road",
+      "planner_error", "comfortable", "excused_collision", "ego_failure"};
   return kRates;
 }
 
@@ -72,7 +72,9 @@ const std::vector<DisplayColumn>& DisplayColumns() {
 const std::vector<DisplayColumn>& GroupDisplayColumns() {
   static const std::vector<DisplayColumn> kColumns = {
       {"success", "success", "Success", Better::kHigher, 0},
+      {"ego_failure", "ego failure", "Ego failure", Better::kLower, 0},
       {"at_fault_collision", "at fault", "At fault", Better::kLower, 0},
+      {"excused_collision", "excused", "Excused", Better::kLower, 0},
       {"not_merged", "not merged", "Not merged", Better::kLower, 0},
       {"off_road", "off road", "Off road", Better::kLower, 0},
       {"timeout", "timeout", "Timeout", Better::kLower, 0},

@@ -254,7 +254,11 @@ void WriteSummaryFiles(const std::vector<SummaryRow>& rows, const TablesOptions&
          << Fixed(options.ttc_cap_s, 1)
          << " s, the TTC horizon). Not merged: outcome not_merged; timeout: outcome planner_hang "
             "(run_experiment --isolate killed the run at its wall-clock limit, --run-timeout); "
-            "comfortable: every comfort quantity within nuPlan's bounds. Best per "
+            "comfortable: every comfort quantity within nuPlan's bounds. Excused: the first "
+            "collision was the non-reacting log's doing (nuPlan's rule: a replayed vehicle ran "
+            "into the ego from behind, or touched it while it stood below 0.05 m/s), reported "
+            "but not the ego's failure; ego failure: the run failed otherwise (not a success, "
+            "not excused). Best per "
          << layout.md_group << " and column in bold (not marked when all rows tie).\n\n";
     } else {
       md << "Per scenario and planner variant over its runs: rates with 95 % Wilson intervals, "

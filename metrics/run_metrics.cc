@@ -33,6 +33,8 @@ void VisitColumns(Metrics& m, Visitor&& visit) {
   visit("planner_error", m.planner_error, false);
   visit("collision_t_s", m.collision_t_s, false);
   visit("collision_kind", m.collision_kind, false);
+  visit("excused_collision", m.excused_collision, false);
+  visit("ego_failure", m.ego_failure, false);
   visit("merge_time_s", m.merge_time_s, false);
   visit("merge_position_m", m.merge_position_m, false);
   visit("remaining_lane_m", m.remaining_lane_m, false);
@@ -315,6 +317,9 @@ void ComputeOutcomeFlags(const SimulationTrace& trace, RunMetrics& m) {
   if (first_collision != nullptr) {
     m.collision_t_s = first_collision->t;
     m.collision_kind = first_collision->kind;
+    m.excused_collision =
+        first_collision->other_replayed && !m.at_fault_collision &&
+        (first_collision->kind == "rear_end_by_other" || first_collision->kind == "stopped_ego");
   }
   m.off_road = trace.termination == TerminationReason::kOffRoad;
 }
@@ -381,6 +386,9 @@ void ClassifyOutcome(RunMetrics& m) {
   }
   // NaN remaining lane (never on the start lane before the merge) cannot contradict success.
   m.success = m.outcome == RunOutcome::kMerged && !(m.remaining_lane_m < 0.0);
+  // A planner error outranks the collision: the ego's failure whatever the log did.
+  if (m.outcome != RunOutcome::kCollision) m.excused_collision = false;
+  m.ego_failure = !m.success && !m.excused_collision;
 }
 
 // Time to collision, gaps and time headway over the run; the gaps after the merge.

@@ -118,6 +118,14 @@ struct RunMetrics {
   bool planner_error = false;       ///< termination kPlannerError or a plan call with kError
   double collision_t_s = kNaN;      ///< time of the first collision event
   std::string collision_kind;       ///< CollisionEvent::kind of the first collision; "" if none
+  /// The first collision was the non-reacting log's doing (nuPlan's rule for log replay): the
+  /// other vehicle was replayed, not model-driven, and it ran into the ego from behind
+  /// (rear_end_by_other) or touched it while the ego stood (stopped_ego), and no collision of
+  /// the run was at fault. Reported, not counted as the ego's failure (ego_failure).
+  bool excused_collision = false;
+  /// The run failed by the ego's doing: !success && !excused_collision. In reactive traffic a
+  /// model-driven vehicle can react, so only collisions with replayed vehicles are excused there.
+  bool ego_failure = false;
   /// ego[k].t - ego[0].t of the first sample k with ego[k].lane == target_lane; NaN if never.
   double merge_time_s = kNaN;
   /// p [m] on the start lane of the last start-lane sample before that first target-lane sample

@@ -47,14 +47,28 @@ std::uint64_t Mix(std::uint64_t x) {
 
 double Clamp(double value, double lo, double hi) { return std::min(hi, std::max(lo, value)); }
 
+}  // namespace
+
+// Below this speed the ego stands (nuPlan's stopped_speed_threshold, 5e-2 m/s): a vehicle that
+// touches a standing ego did so by its own motion.
+constexpr double kStoppedEgoSpeedMps = 0.05;
+
 // nuPlan-style at-fault classification from the relative geometry at first contact: the ego is at
 // fault when the other vehicle is ahead of it (ego front into the other's rear), or when the
 // contact is lateral while the ego is changing lanes (steering out of its lane); it is not at
-// fault when a replayed vehicle runs into it from behind, or side-swipes a lane-keeping ego.
-CollisionEvent Classify(double t, const AgentSample& other, const EgoSample& ego) {
+// fault when it stands (nuPlan's STOPPED_EGO_COLLISION), when a vehicle runs into it from behind,
+// or side-swipes a lane-keeping ego.
+CollisionEvent ClassifyCollision(double t, const AgentSample& other, const EgoSample& ego) {
   CollisionEvent event;
   event.t = t;
   event.track_id = other.track_id;
+  event.other_replayed = !other.reactive;
+  event.ego_speed_mps = ego.v;
+  if (std::abs(ego.v) < kStoppedEgoSpeedMps) {
+    event.kind = "stopped_ego";
+    event.at_fault = false;
+    return event;
+  }
   const Vec2 forward(std::cos(ego.heading), std::sin(ego.heading));
   const Vec2 left(-forward.y(), forward.x());
   const Vec2 relative(other.x - ego.x, other.y - ego.y);
@@ -77,8 +91,6 @@ CollisionEvent Classify(double t, const AgentSample& other, const EgoSample& ego
   }
   return event;
 }
-
-}  // namespace
 
 std::shared_ptr<LoadedScenario> LoadedScenarioBuilder::Build(const ScenarioSpec& spec,
                                                              RecordingCache* cache,
@@ -471,7 +483,8 @@ void ClosedLoopSimulation::StepFrame() {
   const OrientedBox ego_box{Vec2(now.x, now.y), now.heading, length_, width_};
   for (const AgentSample& agent : trace_.others.back()) {
     const OrientedBox box{Vec2(agent.x, agent.y), agent.heading, agent.length, agent.width};
-    if (BoxesOverlap(ego_box, box)) trace_.collisions.push_back(Classify(t_next, agent, now));
+    if (BoxesOverlap(ego_box, box))
+      trace_.collisions.push_back(ClassifyCollision(t_next, agent, now));
   }
   if (!trace_.collisions.empty()) {
     trace_.termination = TerminationReason::kCollision;

@@ -251,4 +251,11 @@ class ClosedLoopSimulation {
 SimulationTrace RunClosedLoop(const LoadedScenario& scenario, const SimulationSettings& settings,
                               const Controller& controller, std::uint64_t observation_seed);
 
+/// The ego's first contact with `other` at time t [s], classified nuPlan-style from the ego's
+/// motion and the relative geometry: "stopped_ego" (the ego stood, |v| < 0.05 m/s: not at
+/// fault), "ego_front" (the other ahead of it: at fault), "rear_end_by_other" (behind it),
+/// "lateral_ego_lane_change" (a side contact towards where the ego steers: at fault),
+/// "lateral_by_other". Records whether the other was replayed and the ego's speed.
+CollisionEvent ClassifyCollision(double t, const AgentSample& other, const EgoSample& ego);
+
 }  // namespace merge

@@ -74,7 +74,12 @@ struct CollisionEvent {
   double t = 0.0;
   int track_id = -1;
   bool at_fault = false;  ///< ego hit a vehicle ahead, or laterally while changing lanes
-  std::string kind;       ///< "rear_end_by_other", "ego_front", "lateral", ...
+  /// "stopped_ego", "rear_end_by_other", "ego_front", "lateral_ego_lane_change",
+  /// "lateral_by_other" (simulation/simulator.cc, Classify)
+  std::string kind;
+  /// The other vehicle was replayed (not model-driven) at the contact: it could not react.
+  bool other_replayed = false;
+  double ego_speed_mps = 0.0;  ///< the ego's speed at the contact [m/s]
 };
 
 /// Two non-ego vehicles overlapping (reactive / hybrid traffic; simulation/traffic_model.h), at

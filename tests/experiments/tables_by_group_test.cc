@@ -265,12 +265,14 @@ TEST(TablesByGroupTest, WritesByTierAndByRegimeFiles) {
   EXPECT_EQ(csv.Text(6, "tier"), "");  // s4 has no tier
 
   const std::string md = ReadText(dir / "summary_by_tier.md");
-  EXPECT_THAT(md,
-              HasSubstr("| tier | planner | period [s] | scenarios | runs | success | at fault | "
-                        "not merged | off road | timeout | merge time [s] | min TTC [s] | "
-                        "comfortable |"));
-  EXPECT_THAT(md,
-              HasSubstr("| hard | a | 0.50 | 2 | 5 | 20% [4, 62] | 40% [12, 77] | 20% [4, 62] |"));
+  EXPECT_THAT(
+      md,
+      HasSubstr(
+          "| tier | planner | period [s] | scenarios | runs | success | ego failure | "
+          "at fault | excused | not merged | off road | timeout | merge time [s] | min TTC [s] | "
+          "comfortable |"));
+  EXPECT_THAT(md, HasSubstr("| hard | a | 0.50 | 2 | 5 | 20% [4, 62] | – | 40% [12, 77] | – | "
+                            "20% [4, 62] |"));
   EXPECT_THAT(md, HasSubstr("| (none) | a | 0.50 | 1 | 2 |"));
   EXPECT_LT(md.find("| easy |"), md.find("| hard |"));
   EXPECT_LT(md.find("| hard |"), md.find("| beyond |"));

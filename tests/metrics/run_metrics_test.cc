@@ -532,6 +532,46 @@ TEST(RunMetricsOutcomeTest, NotAtFaultCollision) {
   EXPECT_EQ(m.outcome, RunOutcome::kCollision);
   EXPECT_FALSE(m.at_fault_collision);
   EXPECT_EQ(m.collision_kind, "rear_end_by_other");
+  // A model-driven follower (other_replayed false) could have reacted: not excused.
+  EXPECT_FALSE(m.excused_collision);
+  EXPECT_TRUE(m.ego_failure);
+}
+
+// nuPlan's rule for log replay: what the non-reacting log did to the ego is reported, not counted
+// as the ego's failure; an at-fault contact, or one with a model-driven vehicle, is.
+TEST(RunMetricsOutcomeTest, CollisionsOfTheNonReactingLogAreExcused) {
+  const auto run = [](std::vector<CollisionEvent> events) {
+    SimulationTrace trace = MergeTrace();
+    trace.termination = TerminationReason::kCollision;
+    trace.collisions = std::move(events);
+    return ComputeRunMetrics(trace);
+  };
+  const RunMetrics rear_end = run({{4.0, 1, false, "rear_end_by_other", true, 12.0}});
+  EXPECT_EQ(rear_end.outcome, RunOutcome::kCollision);
+  EXPECT_FALSE(rear_end.success);
+  EXPECT_TRUE(rear_end.excused_collision);
+  EXPECT_FALSE(rear_end.ego_failure);
+
+  const RunMetrics stopped = run({{4.0, 1, false, "stopped_ego", true, 0.0}});
+  EXPECT_TRUE(stopped.excused_collision);
+  EXPECT_FALSE(stopped.ego_failure);
+
+  const RunMetrics lateral = run({{4.0, 1, false, "lateral_by_other", true, 12.0}});
+  EXPECT_FALSE(lateral.excused_collision);
+  EXPECT_TRUE(lateral.ego_failure);
+
+  const RunMetrics front = run({{4.0, 1, true, "ego_front", true, 12.0}});
+  EXPECT_FALSE(front.excused_collision);
+  EXPECT_TRUE(front.ego_failure);
+
+  // The first contact was excused but a later one was the ego's fault.
+  const RunMetrics later_fault = run(
+      {{4.0, 1, false, "rear_end_by_other", true, 12.0}, {4.2, 2, true, "ego_front", true, 12.0}});
+  EXPECT_FALSE(later_fault.excused_collision);
+  EXPECT_TRUE(later_fault.ego_failure);
+
+  // A success is never an ego failure; a run without a collision that did not merge is.
+  EXPECT_FALSE(ComputeRunMetrics(MergeTrace()).ego_failure);
 }
 
 TEST(RunMetricsOutcomeTest, OffRoad) {

@@ -43,6 +43,50 @@ TEST(SimulatorTest, RecordedHumanMergesWithoutCollision) {
   }
 }
 
+// nuPlan's classification of a first contact: by the ego's motion first (a standing ego is never
+// at fault), then by where the other is; it names whether the other was replayed, so the metrics
+// can excuse what the non-reacting log did (metrics/run_metrics.h, excused_collision).
+TEST(SimulatorTest, CollisionsAreClassifiedByTheEgosMotionAndTheGeometry) {
+  EgoSample ego;  // at the origin, heading along +x, 4.5 m x 2 m
+  ego.v = 10.0;
+  AgentSample other;
+  other.length = 4.5;
+  other.width = 2.0;
+  const auto at = [&](double x, double y, bool reactive) {
+    AgentSample placed = other;
+    placed.x = x;
+    placed.y = y;
+    placed.reactive = reactive;
+    return placed;
+  };
+  CollisionEvent event = ClassifyCollision(3.0, at(-4.0, 0.2, false), ego);
+  EXPECT_EQ(event.kind, "rear_end_by_other");
+  EXPECT_FALSE(event.at_fault);
+  EXPECT_TRUE(event.other_replayed);
+  EXPECT_DOUBLE_EQ(event.ego_speed_mps, 10.0);
+  EXPECT_DOUBLE_EQ(event.t, 3.0);
+
+  event = ClassifyCollision(3.0, at(4.0, 0.2, true), ego);
+  EXPECT_EQ(event.kind, "ego_front");
+  EXPECT_TRUE(event.at_fault);
+  EXPECT_FALSE(event.other_replayed);
+
+  ego.dtheta = 0.05;  // steering left, into a vehicle on its left
+  event = ClassifyCollision(3.0, at(0.5, 1.9, false), ego);
+  EXPECT_EQ(event.kind, "lateral_ego_lane_change");
+  EXPECT_TRUE(event.at_fault);
+  event = ClassifyCollision(3.0, at(0.5, -1.9, false), ego);
+  EXPECT_EQ(event.kind, "lateral_by_other");
+  EXPECT_FALSE(event.at_fault);
+
+  // The same contact ahead with the ego standing: the other moved into it.
+  ego.v = 0.01;
+  event = ClassifyCollision(3.0, at(4.0, 0.2, false), ego);
+  EXPECT_EQ(event.kind, "stopped_ego");
+  EXPECT_FALSE(event.at_fault);
+  EXPECT_TRUE(event.other_replayed);
+}
+
 TEST(SimulatorTest, MainLanesEndAtTheMapEdgeAndTheRampInATaper) {
   // Past the end of a main lane the ego has left the recorded area (run over, not off-road);
   // past the end of the acceleration lane's taper it is off the road.
