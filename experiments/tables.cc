@@ -92,6 +92,13 @@ const SummaryLayout& ScenarioLayout() {
   return kLayout;
 }
 
+const SummaryLayout& OverallLayout() {
+  static const SummaryLayout kLayout = {"",      "summary_overall", "Summary over all scenarios",
+                                        "scope", "Scope",           &GroupDisplayColumns(),
+                                        true};
+  return kLayout;
+}
+
 const std::vector<SummaryLayout>& PooledLayouts() {
   static const std::vector<SummaryLayout> kLayouts = {
       {"tier", "summary_by_tier", "Summary by tier", "tier", "Tier", &GroupDisplayColumns(), true},
@@ -270,51 +277,76 @@ std::string ResolveReference(const RunsTable& runs, const TablesOptions& options
 
 std::vector<CompareRow> Compare(const RunsTable& runs, const TablesOptions& options) {
   const std::string reference = ResolveReference(runs, options);
-  std::vector<CompareRow> out;
-  for (const std::string& scenario : OrderedUnique(runs, "scenario")) {
-    std::map<long, std::size_t> reference_rows;  // run -> row
-    for (std::size_t r = 0; r < runs.rows.size(); ++r) {
-      if (runs.Text(r, "scenario") == scenario && VariantOf(runs, r) == reference) {
-        reference_rows[std::lround(runs.Number(r, "run"))] = r;
-      }
+  const std::vector<std::string> scenarios = OrderedUnique(runs, "scenario");
+  // The pairs (variant's row, reference's row) of every variant: same scenario, same run k.
+  std::map<std::pair<std::string, long>, std::size_t> reference_rows;  // (scenario, k) -> row
+  for (std::size_t r = 0; r < runs.rows.size(); ++r) {
+    if (VariantOf(runs, r) == reference) {
+      reference_rows[{runs.Text(r, "scenario"), std::lround(runs.Number(r, "run"))}] = r;
     }
-    if (reference_rows.empty()) continue;
-    for (const std::string& variant : Variants(runs)) {
-      if (variant == reference) continue;
-      std::vector<std::size_t> rows;
-      for (std::size_t r = 0; r < runs.rows.size(); ++r) {
-        if (runs.Text(r, "scenario") == scenario && VariantOf(runs, r) == variant)
-          rows.push_back(r);
+  }
+  // variant -> scenario -> pairs
+  std::map<std::string, std::map<std::string, std::vector<std::pair<std::size_t, std::size_t>>>>
+      pairs;
+  for (std::size_t r = 0; r < runs.rows.size(); ++r) {
+    const std::string& variant = VariantOf(runs, r);
+    if (variant == reference) continue;
+    const std::string& scenario = runs.Text(r, "scenario");
+    const auto it = reference_rows.find({scenario, std::lround(runs.Number(r, "run"))});
+    if (it != reference_rows.end()) pairs[variant][scenario].emplace_back(r, it->second);
+  }
+
+  std::vector<CompareRow> out;
+  const auto compare = [&](const std::string& scenario, const std::string& variant,
+                           const std::vector<std::pair<std::size_t, std::size_t>>& matched) {
+    for (const std::string& metric : CompareMetrics()) {
+      if (runs.Column(metric) < 0) continue;
+      std::vector<double> a, b, d;
+      for (const auto& [row, reference_row] : matched) {
+        const double x = MetricValue(runs, row, metric, options);
+        const double y = MetricValue(runs, reference_row, metric, options);
+        if (std::isnan(x) || std::isnan(y)) continue;
+        a.push_back(x);
+        b.push_back(y);
+        d.push_back(x - y);
       }
-      if (rows.empty()) continue;
-      for (const std::string& metric : CompareMetrics()) {
-        if (runs.Column(metric) < 0) continue;
-        std::vector<double> a, b, d;
-        for (const std::size_t r : rows) {
-          const auto it = reference_rows.find(std::lround(runs.Number(r, "run")));
-          if (it == reference_rows.end()) continue;
-          const double x = MetricValue(runs, r, metric, options);
-          const double y = MetricValue(runs, it->second, metric, options);
-          if (std::isnan(x) || std::isnan(y)) continue;
-          a.push_back(x);
-          b.push_back(y);
-          d.push_back(x - y);
-        }
-        if (d.empty()) continue;
-        CompareRow row;
-        row.scenario = scenario;
-        row.variant = variant;
-        row.reference = reference;
-        row.metric = metric;
-        row.n = static_cast<int>(d.size());
-        row.variant_mean = Mean(a);
-        row.reference_mean = Mean(b);
-        row.mean_difference = Mean(d);
-        row.ci = BootstrapMeanInterval(d, BootstrapSeed(scenario, variant, metric, reference),
-                                       options.bootstrap_resamples);
-        row.p_value = WilcoxonSignedRankP(d);
-        out.push_back(std::move(row));
+      if (d.empty()) continue;
+      CompareRow row;
+      row.scenario = scenario;
+      row.variant = variant;
+      row.reference = reference;
+      row.metric = metric;
+      row.n = static_cast<int>(d.size());
+      row.variant_mean = Mean(a);
+      row.reference_mean = Mean(b);
+      row.mean_difference = Mean(d);
+      row.ci = BootstrapMeanInterval(d, BootstrapSeed(scenario, variant, metric, reference),
+                                     options.bootstrap_resamples);
+      row.p_value = WilcoxonSignedRankP(d);
+      out.push_back(std::move(row));
+    }
+  };
+  const std::vector<std::string> variants = Variants(runs);
+  // Pooled first: one test over every pair of every scenario, where a scenario's few runs alone
+  // cannot reach significance (a one-run suite has one pair per scenario).
+  if (scenarios.size() > 1) {
+    for (const std::string& variant : variants) {
+      const auto found = pairs.find(variant);
+      if (found == pairs.end()) continue;
+      std::vector<std::pair<std::size_t, std::size_t>> all;
+      for (const std::string& scenario : scenarios) {
+        const auto in = found->second.find(scenario);
+        if (in != found->second.end()) all.insert(all.end(), in->second.begin(), in->second.end());
       }
+      compare(std::string(kAllScenarios), variant, all);
+    }
+  }
+  for (const std::string& scenario : scenarios) {
+    for (const std::string& variant : variants) {
+      const auto found = pairs.find(variant);
+      if (found == pairs.end()) continue;
+      const auto in = found->second.find(scenario);
+      if (in != found->second.end()) compare(scenario, variant, in->second);
     }
   }
   return out;

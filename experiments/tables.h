@@ -8,7 +8,8 @@
 //  - compare.csv / compare.md / compare.tex: for a reference variant, the paired difference
 //    (variant - reference, paired by run index k, which saw the same observation noise) per
 //    scenario and metric with a bootstrap CI of the mean difference and the Wilcoxon
-//    signed-rank p-value;
+//    signed-rank p-value; with several scenarios first pooled over all of them (every pair by
+//    scenario and run in one bootstrap and one Wilcoxon test, scenario "(all scenarios)");
 //  - summary_by_tier.{csv,md,tex} when some run has a tier, summary_by_regime.{csv,md,tex} when
 //    some run has a regime (runs.csv columns from the scenarios' labels, experiments/
 //    runs_table.h): as summary.*, one row per group and planner variant, pooled over all runs of
@@ -128,8 +129,13 @@ struct CompareRow {
   double p_value = kNoValue;         ///< Wilcoxon signed-rank, two-sided
 };
 
-/// The paired comparison of every variant with options.reference (see the file comment); rows
-/// with no defined pair are left out. Empty if the reference has no runs.
+/// The scenario of compare's pooled rows: every pair (same scenario, same run k) of every
+/// scenario in one test.
+inline constexpr const char* kAllScenarios = "(all scenarios)";
+
+/// The paired comparison of every variant with options.reference (see the file comment): with
+/// more than one scenario first the pooled rows (scenario kAllScenarios), then per scenario;
+/// rows with no defined pair are left out. Empty if the reference has no runs.
 std::vector<CompareRow> Compare(const RunsTable& runs, const TablesOptions& options = {});
 
 /// The reference Compare uses: options.reference, or the first variant of `runs`.

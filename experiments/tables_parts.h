@@ -35,6 +35,9 @@ struct SummaryLayout {
   bool pooled;  // groups of several scenarios: a scenarios column, the outcome rates
 };
 
+// The group of summary_overall's rows.
+inline constexpr const char* kOverallGroup = "all";
+
 // The boolean metrics of runs.csv: summarised as rates with Wilson intervals.
 const std::set<std::string>& RateColumns();
 
@@ -54,6 +57,8 @@ const std::vector<DisplayColumn>& GroupDisplayColumns();
 
 const SummaryLayout& ScenarioLayout();
 
+// summary_overall: every variant pooled over all scenarios (group column empty, rows "all").
+const SummaryLayout& OverallLayout();
 const std::vector<SummaryLayout>& PooledLayouts();
 
 // The metrics of compare.md, in order.

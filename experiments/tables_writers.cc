@@ -202,8 +202,9 @@ void WriteSummaryFiles(const std::vector<SummaryRow>& rows, const TablesOptions&
       }
     }
   }
-  std::vector<std::string> header = {layout.group_column, "variant", "planner", "type",
-                                     "control_period_s"};
+  std::vector<std::string> header = {
+      layout.group_column.empty() ? layout.md_group : layout.group_column, "variant", "planner",
+      "type", "control_period_s"};
   if (layout.pooled) header.push_back("scenarios");
   header.push_back("runs");
   for (const std::string& o : outcomes) header.push_back("outcome_" + o);
@@ -244,11 +245,15 @@ void WriteSummaryFiles(const std::vector<SummaryRow>& rows, const TablesOptions&
     std::ostringstream md;
     md << "# " << layout.title << "\n\n";
     if (layout.pooled) {
-      md << "Per " << layout.md_group << " (the scenarios' `" << layout.group_column
-         << "` label; (none): runs of scenarios without one) and planner variant, pooled over all "
-            "runs of the "
-         << layout.md_group
-         << "'s scenarios: rates with 95 % Wilson intervals, numbers as mean ± sd [95 % bootstrap "
+      if (layout.group_column.empty()) {
+        md << "Per planner variant, pooled over all runs of all scenarios: rates";
+      } else {
+        md << "Per " << layout.md_group << " (the scenarios' `" << layout.group_column
+           << "` label; (none): runs of scenarios without one) and planner variant, pooled over "
+              "all runs of the "
+           << layout.md_group << "'s scenarios: rates";
+      }
+      md << " with 95 % Wilson intervals, numbers as mean ± sd [95 % bootstrap "
             "CI of the mean] over the runs where they are defined (merge time: runs that merged; "
             "min TTC censored at "
          << Fixed(options.ttc_cap_s, 1)
@@ -329,8 +334,9 @@ void WriteCompareFiles(const std::vector<CompareRow>& rows, const std::string& r
   if (!reference_found) {
     md << "The reference '" << MarkdownEscape(reference) << "' has no runs in runs.csv.\n";
   } else {
-    md << "Per scenario, every planner variant against the reference, paired by run index k (run k "
-          "of every planner sees the same observation noise). Δ = planner − reference, mean over "
+    md << "Every planner variant against the reference, paired by scenario and run index k (run k "
+          "of every planner sees the same observation noise): first pooled over all scenarios "
+          "(one test over every pair), then per scenario. Δ = planner − reference, mean over "
           "the "
           "n pairs where both values are defined, with a 95 % bootstrap CI of the mean difference "
           "and the two-sided Wilcoxon signed-rank p-value (exact up to 50 non-zero differences). "
@@ -440,6 +446,10 @@ void WriteTables(const RunsTable& runs, const std::filesystem::path& out_dir,
   const std::vector<SummaryRow> rows = Summarize(runs, options);
   WritePaperTables(rows, out_dir, paper != nullptr ? *paper : PaperTableOptions());
   WriteSummaryFiles(rows, options, out_dir, ScenarioLayout());
+  // The leaderboard: every variant pooled over all scenarios.
+  std::vector<SummaryRow> overall = Summarize(runs, options, std::string());
+  for (SummaryRow& row : overall) row.group = kOverallGroup;
+  WriteSummaryFiles(overall, options, out_dir, OverallLayout());
   for (const SummaryLayout& layout : PooledLayouts()) {
     const int column = runs.Column(layout.group_column);
     const bool labelled =

@@ -204,6 +204,44 @@ TEST(TablesTest, CompareIsPairedByRun) {
   EXPECT_GE(merge->ci.high, merge->mean_difference);
 }
 
+// With several scenarios the comparison first pools every pair (same scenario, same run k) into
+// one test: one pair per scenario never reaches significance on its own, twelve do.
+TEST(TablesTest, ComparePoolsThePairsOfAllScenariosFirst) {
+  std::vector<std::map<std::string, std::string>> rows;
+  for (int s = 0; s < 12; ++s) {
+    const std::string scenario = "s" + std::to_string(s);
+    auto a = Row("a", 0, "1", FormatMetricNumber(4.0 + s), "3");
+    auto b = Row("b", 0, "1", FormatMetricNumber(5.0 + s + 0.01 * s), "3");
+    a["scenario"] = scenario;
+    b["scenario"] = scenario;
+    rows.push_back(a);
+    rows.push_back(b);
+  }
+  TablesOptions options;
+  options.reference = "a";
+  const std::vector<CompareRow> compare = Compare(HandMade(rows), options);
+  ASSERT_FALSE(compare.empty());
+  EXPECT_EQ(compare.front().scenario, kAllScenarios);
+  const CompareRow* pooled = nullptr;
+  const CompareRow* single = nullptr;
+  for (const CompareRow& row : compare) {
+    if (row.metric != "merge_time_s") continue;
+    if (row.scenario == kAllScenarios) pooled = &row;
+    if (row.scenario == "s3") single = &row;
+  }
+  ASSERT_NE(pooled, nullptr);
+  ASSERT_NE(single, nullptr);
+  EXPECT_EQ(pooled->n, 12);
+  EXPECT_EQ(single->n, 1);
+  EXPECT_NEAR(pooled->mean_difference, 1.0 + 0.01 * 5.5, 1e-12);
+  EXPECT_LT(pooled->p_value, 0.001);  // all twelve positive: exact p = 2 / 2^12
+  EXPECT_DOUBLE_EQ(single->p_value, 1.0);
+  // One scenario: no pooled rows.
+  const std::vector<CompareRow> one =
+      Compare(HandMade({Row("a", 0, "1", "4", "3"), Row("b", 0, "1", "5", "3")}), options);
+  for (const CompareRow& row : one) EXPECT_NE(row.scenario, kAllScenarios);
+}
+
 TEST(TablesTest, MakeTablesFromRunsCsvAloneGivesTheRunnersTables) {
   const auto dir = TempDir("make_tables");
   const ExperimentConfig config = LoadExperimentConfig(WriteConfig(
@@ -220,10 +258,16 @@ TEST(TablesTest, MakeTablesFromRunsCsvAloneGivesTheRunnersTables) {
   std::filesystem::copy_file(dir / "run" / "runs.csv", dir / "copy" / "runs.csv");
   std::filesystem::copy_file(dir / "run" / "manifest.yaml", dir / "copy" / "manifest.yaml");
   EXPECT_EQ(MakeTables(dir / "copy"), "idm_mobil");
-  for (const char* file :
-       {"summary.csv", "summary.md", "summary.tex", "compare.csv", "compare.md", "compare.tex"}) {
+  for (const char* file : {"summary.csv", "summary.md", "summary.tex", "summary_overall.csv",
+                           "summary_overall.md", "compare.csv", "compare.md", "compare.tex"}) {
     EXPECT_EQ(ReadText(dir / "run" / file), ReadText(dir / "copy" / file)) << file;
   }
+  // The leaderboard: one row per variant over all scenarios, its ego failures beside success.
+  const std::string overall = ReadText(dir / "run" / "summary_overall.md");
+  EXPECT_NE(overall.find("| all | human |"), std::string::npos) << overall;
+  EXPECT_NE(overall.find("| all | idm_mobil |"), std::string::npos) << overall;
+  EXPECT_NE(overall.find("| success | ego failure | at fault | excused |"), std::string::npos);
+  EXPECT_EQ(ReadText(dir / "run" / "summary_overall.csv").rfind("scope,variant,", 0), 0u);
   const std::string tex = ReadText(dir / "run" / "summary.tex");
   EXPECT_NE(tex.find("\\toprule"), std::string::npos);
   EXPECT_NE(tex.find("\\bottomrule"), std::string::npos);
