@@ -1,11 +1,12 @@
 # merge::experiments — the runner, result tables, shard merging, manifest; and the tools
-# run_experiment, make_tables, merge_results, score_realism, plot_results (a wrapper of
+# run_experiment, make_tables, merge_results, score_realism, compare_protocols, plot_results (a wrapper of
 # plot_results.py).
 set(MERGE_EXPERIMENTS_TOOLS
     ${CMAKE_CURRENT_SOURCE_DIR}/run_experiment.cc
     ${CMAKE_CURRENT_SOURCE_DIR}/make_tables.cc
     ${CMAKE_CURRENT_SOURCE_DIR}/merge_results.cc
-    ${CMAKE_CURRENT_SOURCE_DIR}/score_realism.cc)
+    ${CMAKE_CURRENT_SOURCE_DIR}/score_realism.cc
+    ${CMAKE_CURRENT_SOURCE_DIR}/compare_protocols.cc)
 file(GLOB MERGE_EXPERIMENTS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
 list(REMOVE_ITEM MERGE_EXPERIMENTS_SOURCES ${MERGE_EXPERIMENTS_TOOLS})
 add_library(merge_experiments ${MERGE_EXPERIMENTS_SOURCES})
@@ -15,7 +16,7 @@ target_link_libraries(merge_experiments PUBLIC merge::planners merge::metrics me
                       PRIVATE fmt::fmt TBB::tbb)
 target_compile_definitions(merge_experiments PRIVATE MERGE_SOURCE_DIR="${MERGE_SOURCE_ROOT}")
 
-foreach(tool run_experiment make_tables merge_results score_realism)
+foreach(tool run_experiment make_tables merge_results score_realism compare_protocols)
   add_executable(${tool} ${tool}.cc)
   target_link_libraries(${tool} PRIVATE merge::experiments CLI11::CLI11 fmt::fmt)
 endforeach()
