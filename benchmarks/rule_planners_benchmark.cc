@@ -4,16 +4,24 @@
 // vehicles in sensing range). pdm_rules' requirement (issue 16): at most 10 ms per call.
 //   BM_RulePlannerCall/<planner>   one call on a fixed observation, the ego on the merge lane
 //                                  alongside the platoon (every proposal is rolled out)
+//   BM_RulePlannerRun/<planner>/scenario:S/mode:M   a whole closed-loop run of the shipped
+//                                  scenario S with the planner as the ego, in replayed (M = 0) or
+//                                  reactive traffic with calibrated drivers (M = 1). Issue 33's
+//                                  requirement: a reactive run at most 1.5x a replayed one.
 
 #include <benchmark/benchmark.h>
 
+#include <filesystem>
 #include <memory>
 #include <string>
 #include <vector>
 
 #include "planners/planner.h"
 #include "planners/registry.h"
+#include "scenarios/scenario.h"
+#include "simulation/simulator.h"
 #include "tests/common/on_ramp.h"
+#include "utilities/seeds.h"
 
 namespace merge {
 namespace {
@@ -54,6 +62,63 @@ void BM_RulePlannerCall(benchmark::State& state, const std::string& type) {
 BENCHMARK_CAPTURE(BM_RulePlannerCall, idm_mobil, std::string("idm_mobil"))
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_RulePlannerCall, pdm_rules, std::string("pdm_rules"))
+    ->Unit(benchmark::kMillisecond);
+
+// The shipped scenario i (1..3), loaded once with its drivers' calibration.
+const LoadedScenario& ShippedScenario(int i) {
+  static std::shared_ptr<const LoadedScenario> loaded[4];
+  if (!loaded[i]) {
+    TrafficSettings calibrated;
+    calibrated.mode = TrafficMode::kReactive;
+    RecordingCache recordings;
+    loaded[i] =
+        LoadedScenario::Load(LoadScenario(std::filesystem::path(MERGE_SOURCE_DIR) / "configs" /
+                                          "scenarios" / ("scenario" + std::to_string(i) + ".yaml")),
+                             &recordings, calibrated);
+  }
+  return *loaded[i];
+}
+
+// range(0): scenario; range(1): 0 replay, 1 reactive. The planner at the period of the suite's
+// configs (idm_mobil 0.1 s, pdm_rules 0.2 s), a fresh one per run as the runner makes it.
+void BM_RulePlannerRun(benchmark::State& state, const std::string& type, double period_s) {
+  const LoadedScenario& scenario = ShippedScenario(static_cast<int>(state.range(0)));
+  SimulationSettings settings;
+  settings.control_period = period_s;
+  settings.traffic.mode = state.range(1) == 0 ? TrafficMode::kReplay : TrafficMode::kReactive;
+  settings.traffic_seed = TrafficSeed(1, scenario.spec().name, 0);
+  double plan_ms = 0.0;
+  int calls = 0;
+  for (auto _ : state) {
+    const std::unique_ptr<Planner> planner = CreatePlanner(type, yaml::RawNode{});
+    ScenarioContext context{
+        scenario.spec().name, &scenario.road(),      scenario.target_lane(), period_s,
+        settings.limits,      scenario.ego_length(), scenario.ego_width(),   100.0};
+    planner->Reset(1, context);
+    const Controller controller = [&planner](const Observation& observation) {
+      const PlanResult result = planner->Plan(observation, PlanningBudget{100.0});
+      ControlDecision decision;
+      decision.control = result.control;
+      decision.record.plan_ms = result.elapsed_ms;
+      return decision;
+    };
+    const SimulationTrace trace = RunClosedLoop(scenario, settings, controller, 1);
+    plan_ms = 0.0;
+    for (const PlanCall& call : trace.plan_calls) plan_ms += call.plan_ms;
+    calls = static_cast<int>(trace.plan_calls.size());
+    benchmark::DoNotOptimize(trace.ego.back());
+  }
+  state.counters["plan_ms_total"] = plan_ms;
+  state.counters["calls"] = calls;
+}
+
+BENCHMARK_CAPTURE(BM_RulePlannerRun, idm_mobil, std::string("idm_mobil"), 0.1)
+    ->ArgNames({"scenario", "mode"})
+    ->ArgsProduct({{1, 2, 3}, {0, 1}})
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_RulePlannerRun, pdm_rules, std::string("pdm_rules"), 0.2)
+    ->ArgNames({"scenario", "mode"})
+    ->ArgsProduct({{1, 2, 3}, {0, 1}})
     ->Unit(benchmark::kMillisecond);
 
 }  // namespace
