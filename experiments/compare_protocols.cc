@@ -3,7 +3,8 @@
 // protocol's run of the same planners on the same scenarios (e.g. configs/suite_test.yaml,
 // suite_test_hybrid.yaml, suite_test_reactive.yaml); --realism names the folder whose
 // realism.csv scored that protocol's traffic (configs/realism/). Writes OUT_DIR/verdict.md and
-// verdict.csv and prints the headline protocol.
+// verdict.csv, and the same into the headline protocol's folder (make_report opens that
+// folder's report with the verdict); prints the headline protocol.
 #include <filesystem>
 #include <iostream>
 #include <map>
@@ -81,6 +82,14 @@ int main(int argc, char** argv) {
     merge::WriteVerdict(verdict, out_dir);
     std::cout << (std::filesystem::path(out_dir) / "verdict.md").string() << "\n";
     if (!verdict.headline.empty()) {
+      // The headline protocol's folder carries the verdict: its report opens with it.
+      for (std::size_t i = 0; i < protocols.size(); ++i) {
+        if (protocols[i].name != verdict.headline) continue;
+        const std::filesystem::path folder = Split(protocol_args[i], "protocol").second;
+        if (std::filesystem::equivalent(folder, out_dir)) continue;
+        merge::WriteVerdict(verdict, folder);
+        std::cout << (folder / "verdict.md").string() << "\n";
+      }
       std::cout << "headline protocol: " << verdict.headline << " (" << verdict.headline_reason
                 << ")\n";
     }
