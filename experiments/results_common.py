@@ -23,6 +23,13 @@ def read_csv(path):
         return list(csv.DictReader(f))
 
 
+def read_optional_csv(directory, name):
+    """The rows of directory/name, or None without the file: older results folders lack the
+    newer tables, and their sections are then left out rather than shown empty."""
+    path = os.path.join(directory, name)
+    return read_csv(path) if os.path.exists(path) else None
+
+
 def planner_colors(runs, variant_key, variants):
     """One colour per variant, by its position in runs.csv (the human reference black), so that a
     planner has the same colour in every figure and in the report."""
