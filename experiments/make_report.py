@@ -585,17 +585,22 @@ def verdict_html(report):
               percent_with_interval(r, "excused")] for r in standings]
     taus = [[f"{html.escape(r['protocol'])} – {html.escape(r['other'])}",
              f'{signed(r.get("tau_b"))} <span class="ci">[{signed(r.get("tau_b_ci_low"))}, '
-             f'{signed(r.get("tau_b_ci_high"))}]</span>']
+             f'{signed(r.get("tau_b_ci_high"))}]</span>',
+             f'{signed(r.get("tau_b_success"))} <span class="ci">'
+             f'[{signed(r.get("tau_b_success_ci_low"))}, '
+             f'{signed(r.get("tau_b_success_ci_high"))}]</span>']
             for r in rows if r.get("kind") == "agreement"]
     lead = f"Headline protocol: <b>{html.escape(headline)}</b>. " if headline else ""
     return ('<section id="verdict-section">\n  <h2>Verdict across traffic protocols</h2>\n'
             f'  <p class="note">{lead}The same planners on the same scenarios under each protocol '
             "(compare_protocols), ranked by ego failure; rates in % with Wilson 95 % intervals; "
             "the recorded human is not ranked. Rank agreement: Kendall's tau-b of two protocols' "
-            "ego-failure rates with its 95 % bootstrap interval over scenarios.</p>\n"
+            "ego-failure rates (and of their success rates, which count replay's excused "
+            "collisions as failures) with its 95 % bootstrap interval over scenarios.</p>\n"
             + html_table(["protocol", "rank", "planner", "scenarios", "runs", "ego failure [%]",
                           "success [%]", "excused [%]"], ranks, {0, 2})
-            + (html_table(["protocols", "tau-b"], taus, {0}) if taus else "") + "</section>")
+            + (html_table(["protocols", "tau-b, ego failure", "tau-b, success"], taus, {0})
+               if taus else "") + "</section>")
 
 
 def realism_html(directory):

@@ -62,11 +62,12 @@ std::set<std::string> ScenariosOf(const RunsTable& runs) {
   return out;
 }
 
-// The ego-failure rate of each variant over `scenarios` (with multiplicity: a bootstrap
-// resample repeats scenarios).
+// The ego-failure rate (or, by_success, the share of runs that were not a success) of each
+// variant over `scenarios` (with multiplicity: a bootstrap resample repeats scenarios).
 std::vector<double> FailureRates(const std::map<std::string, CountsByScenario>& counts,
                                  const std::vector<std::string>& variants,
-                                 const std::vector<std::string>& scenarios) {
+                                 const std::vector<std::string>& scenarios,
+                                 bool by_success = false) {
   std::vector<double> rates;
   for (const std::string& variant : variants) {
     Counts total;
@@ -75,7 +76,8 @@ std::vector<double> FailureRates(const std::map<std::string, CountsByScenario>& 
       const auto found = by_scenario.find(scenario);
       if (found != by_scenario.end()) total += found->second;
     }
-    rates.push_back(total.runs > 0 ? static_cast<double>(total.ego_failures) / total.runs : kNaN);
+    const int failed = by_success ? total.runs - total.successes : total.ego_failures;
+    rates.push_back(total.runs > 0 ? static_cast<double>(failed) / total.runs : kNaN);
   }
   return rates;
 }
@@ -140,9 +142,10 @@ ProtocolVerdict JudgeProtocols(const std::vector<ProtocolInput>& protocols,
     }
   }
 
-  std::vector<std::vector<double>> rates;  // per protocol, per variant
+  std::vector<std::vector<double>> rates, unsuccessful;  // per protocol, per variant
   for (std::size_t p = 0; p < protocols.size(); ++p) {
     rates.push_back(FailureRates(counts[p], variants, scenarios));
+    unsuccessful.push_back(FailureRates(counts[p], variants, scenarios, true));
     std::vector<ProtocolStanding> standings;
     for (std::size_t v = 0; v < variants.size(); ++v) {
       Counts total;
@@ -183,7 +186,7 @@ ProtocolVerdict JudgeProtocols(const std::vector<ProtocolInput>& protocols,
   const std::uint64_t limit =
       std::numeric_limits<std::uint64_t>::max() - std::numeric_limits<std::uint64_t>::max() % n;
   const std::size_t pairs = protocols.size() * (protocols.size() - 1) / 2;
-  std::vector<std::vector<double>> taus(pairs);
+  std::vector<std::vector<double>> taus(pairs), taus_success(pairs);
   std::vector<std::string> resample(scenarios.size());
   for (int b = 0; b < options.bootstrap_resamples; ++b) {
     for (std::string& scenario : resample) {
@@ -191,15 +194,18 @@ ProtocolVerdict JudgeProtocols(const std::vector<ProtocolInput>& protocols,
       while (draw >= limit) draw = generator();
       scenario = scenarios[draw % n];
     }
-    std::vector<std::vector<double>> resampled;
+    std::vector<std::vector<double>> resampled, resampled_success;
     for (std::size_t p = 0; p < protocols.size(); ++p) {
       resampled.push_back(FailureRates(counts[p], variants, resample));
+      resampled_success.push_back(FailureRates(counts[p], variants, resample, true));
     }
     std::size_t pair = 0;
     for (std::size_t i = 0; i < protocols.size(); ++i) {
       for (std::size_t j = i + 1; j < protocols.size(); ++j, ++pair) {
         const double tau = KendallTauB(resampled[i], resampled[j]);
         if (!std::isnan(tau)) taus[pair].push_back(tau);
+        const double by_success = KendallTauB(resampled_success[i], resampled_success[j]);
+        if (!std::isnan(by_success)) taus_success[pair].push_back(by_success);
       }
     }
   }
@@ -213,6 +219,11 @@ ProtocolVerdict JudgeProtocols(const std::vector<ProtocolInput>& protocols,
       agreement.tau = KendallTauB(rates[i], rates[j]);
       if (!taus[pair].empty()) {
         agreement.ci = {Percentile(taus[pair], 0.025), Percentile(taus[pair], 0.975)};
+      }
+      agreement.tau_success = KendallTauB(unsuccessful[i], unsuccessful[j]);
+      if (!taus_success[pair].empty()) {
+        agreement.ci_success = {Percentile(taus_success[pair], 0.025),
+                                Percentile(taus_success[pair], 0.975)};
       }
       verdict.agreements.push_back(agreement);
     }
@@ -293,29 +304,33 @@ void WriteVerdict(const ProtocolVerdict& verdict, const std::filesystem::path& o
   md << "## Rank agreement\n\n"
      << "Kendall's tau-b of the planners' ego-failure rates under two protocols (1: the same "
         "order, 0: unrelated, -1: reversed), with a 95 % percentile-bootstrap interval over "
-        "scenarios (every protocol resampled with the same scenarios).\n\n"
-     << "| protocols | planners | tau-b [95 % CI] |\n|---|---|---|\n";
+        "scenarios (every protocol resampled with the same scenarios); beside it the same for "
+        "their success rates, where replay counts what its log did to the ego as a failure.\n\n"
+     << "| protocols | planners | tau-b, ego failure [95 % CI] | tau-b, success [95 % CI] |\n"
+     << "|---|---|---|---|\n";
   for (const RankAgreement& a : verdict.agreements) {
     md << "| " << a.a << " – " << a.b << " | " << a.planners << " | " << Signed(a.tau) << " ["
-       << Signed(a.ci.low) << ", " << Signed(a.ci.high) << "] |\n";
+       << Signed(a.ci.low) << ", " << Signed(a.ci.high) << "] | " << Signed(a.tau_success) << " ["
+       << Signed(a.ci_success.low) << ", " << Signed(a.ci_success.high) << "] |\n";
   }
   WriteFileAtomically(out_dir / "verdict.md", md.str());
 
   std::ostringstream csv;
   csv << "kind,protocol,other,variant,rank,scenarios,runs,ego_failure_rate,ego_failure_ci_low,"
          "ego_failure_ci_high,success_rate,success_ci_low,success_ci_high,excused_rate,tau_b,"
-         "tau_b_ci_low,tau_b_ci_high,headline\n";
+         "tau_b_ci_low,tau_b_ci_high,headline,tau_b_success,tau_b_success_ci_low,"
+         "tau_b_success_ci_high\n";
   for (const std::string& protocol : verdict.protocols) {
     for (const ProtocolStanding& s : verdict.standings.at(protocol)) {
-      csv << fmt::format("standing,{},,{},{},{},{},{},{},{},{},{},{},{},,,,{}\n", protocol,
+      csv << fmt::format("standing,{},,{},{},{},{},{},{},{},{},{},{},{},,,,{},,,\n", protocol,
                          s.variant, s.rank, s.scenarios, s.runs, s.ego_failure,
                          s.ego_failure_ci.low, s.ego_failure_ci.high, s.success, s.success_ci.low,
                          s.success_ci.high, s.excused, protocol == verdict.headline ? 1 : 0);
     }
   }
   for (const RankAgreement& a : verdict.agreements) {
-    csv << fmt::format("agreement,{},{},,,,,,,,,,,,{},{},{},\n", a.a, a.b, a.tau, a.ci.low,
-                       a.ci.high);
+    csv << fmt::format("agreement,{},{},,,,,,,,,,,,{},{},{},,{},{},{}\n", a.a, a.b, a.tau, a.ci.low,
+                       a.ci.high, a.tau_success, a.ci_success.low, a.ci_success.high);
   }
   WriteFileAtomically(out_dir / "verdict.csv", csv.str());
 }

@@ -50,6 +50,10 @@ struct RankAgreement {
   int planners = 0;  ///< variants ranked in both (the human aside)
   double tau = std::numeric_limits<double>::quiet_NaN();
   Interval ci;  ///< percentile bootstrap over scenarios (95 %)
+  /// The same for the planners' success rates: the agreement without the attribution rule
+  /// (replay counts what the non-reacting log did as the ego's failure).
+  double tau_success = std::numeric_limits<double>::quiet_NaN();
+  Interval ci_success;
 };
 
 struct ProtocolVerdict {

@@ -25,6 +25,13 @@ TEST(KendallTauTest, KnownValues) {
   EXPECT_THROW(KendallTauB({1, 2}, {1}), std::invalid_argument);
 }
 
+// prefix + number (GCC 12 warns, wrongly, of an overlapping copy in "s" + std::to_string(i)).
+std::string Name(const char* prefix, std::size_t number) {
+  std::string name = prefix;
+  name += std::to_string(number);
+  return name;
+}
+
 // A runs table of `failures[v][s]` ego failures out of 2 runs per variant v and scenario s.
 RunsTable Runs(const std::vector<std::vector<int>>& failures, const std::string& traffic,
                int scenarios_from = 0) {
@@ -32,16 +39,15 @@ RunsTable Runs(const std::vector<std::vector<int>>& failures, const std::string&
   runs.header = {"scenario",    "variant",           "type",   "run", "success",
                  "ego_failure", "excused_collision", "traffic"};
   for (int run = 0; run < 2; ++run) {
-    runs.rows.push_back({"s" + std::to_string(scenarios_from), "human", "human",
-                         std::to_string(run), "1", "0", "0", traffic});
+    runs.rows.push_back(
+        {Name("s", scenarios_from), "human", "human", std::to_string(run), "1", "0", "0", traffic});
   }
   for (std::size_t v = 0; v < failures.size(); ++v) {
     for (std::size_t s = 0; s < failures[v].size(); ++s) {
       for (int run = 0; run < 2; ++run) {
         const bool failed = run < failures[v][s];
-        runs.rows.push_back({"s" + std::to_string(s + scenarios_from), "p" + std::to_string(v), "t",
-                             std::to_string(run), failed ? "0" : "1", failed ? "1" : "0", "0",
-                             traffic});
+        runs.rows.push_back({Name("s", s + scenarios_from), Name("p", v), "t", std::to_string(run),
+                             failed ? "0" : "1", failed ? "1" : "0", "0", traffic});
       }
     }
   }
@@ -78,6 +84,8 @@ TEST(ProtocolVerdictTest, RanksByEgoFailureAndMeasuresTheAgreement) {
   EXPECT_EQ(verdict.agreements[0].b, "hybrid");
   EXPECT_DOUBLE_EQ(verdict.agreements[0].tau, 1.0);
   EXPECT_NEAR(verdict.agreements[1].tau, 1.0 / 3.0, 1e-12);  // replay - reactive
+  // Nothing excused here: success ranks as ego failure does.
+  EXPECT_NEAR(verdict.agreements[1].tau_success, 1.0 / 3.0, 1e-12);
   // Identical scenarios: every resample gives the same rates, so the interval is the point.
   EXPECT_DOUBLE_EQ(verdict.agreements[1].ci.low, 1.0 / 3.0);
   EXPECT_DOUBLE_EQ(verdict.agreements[1].ci.high, 1.0 / 3.0);
@@ -89,6 +97,27 @@ TEST(ProtocolVerdictTest, RanksByEgoFailureAndMeasuresTheAgreement) {
   EXPECT_EQ(JudgeProtocols(protocols).headline, "reactive");
   for (ProtocolInput& protocol : protocols) protocol.realism_meta.reset();
   EXPECT_EQ(JudgeProtocols(protocols).headline, "");
+}
+
+// Replay's excused collisions count against success but not as ego failures: the two rankings
+// part where the log runs into a planner.
+TEST(ProtocolVerdictTest, ExcusedCollisionsSeparateEgoFailureFromSuccess) {
+  std::vector<ProtocolInput> protocols(2);
+  protocols[0] = {"replay", Runs({{0, 0}, {1, 1}, {1, 2}}, "replay"), std::nullopt, "replay"};
+  protocols[1] = {"hybrid", Runs({{0, 0}, {1, 1}, {1, 2}}, "hybrid"), std::nullopt, "hybrid"};
+  // In replay p0 is run into from behind in every run: no success, no ego failure.
+  for (auto& row : protocols[0].runs.rows) {
+    if (row[1] == "p0") {
+      row[4] = "0";
+      row[6] = "1";
+    }
+  }
+  const ProtocolVerdict verdict = JudgeProtocols(protocols);
+  EXPECT_DOUBLE_EQ(verdict.agreements[0].tau, 1.0);
+  // Unsuccessful shares: replay 1, 0.5, 0.75, hybrid 0, 0.5, 0.75: p0 last instead of first.
+  EXPECT_NEAR(verdict.agreements[0].tau_success, -1.0 / 3.0, 1e-12);
+  EXPECT_DOUBLE_EQ(verdict.standings.at("replay")[0].excused, 1.0);
+  EXPECT_DOUBLE_EQ(verdict.standings.at("replay")[0].success, 0.0);
 }
 
 TEST(ProtocolVerdictTest, TheIntervalWidensWhenScenariosDisagree) {
