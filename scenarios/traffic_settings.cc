@@ -108,6 +108,9 @@ bool TrafficSettings::IsValid(std::string* error) const {
   }
   if (!positive(interaction_distance)) return fail("interaction_distance_m must be > 0");
   if (!positive(cascade_deviation)) return fail("cascade_deviation_m must be > 0");
+  if (!non_negative(record_tracking) || record_tracking > 5.0) {
+    return fail("record_tracking_radps must be in [0, 5]");
+  }
   if (!positive(a_max)) return fail("a_max_mps2 must be > 0");
   if (!positive(comfortable_decel)) return fail("comfortable_decel_mps2 must be > 0");
   if (!non_negative(d_min)) return fail("d_min_m must be >= 0");

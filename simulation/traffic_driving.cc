@@ -185,11 +185,18 @@ double TrafficModel::Accelerate(Vehicle* vehicle) {
   const IdmParams& idm = vehicle->driver.idm;
   double acceleration = IdmAcceleration(vehicle->v, vehicle->v, kIdmFreeRoadGap, idm);
   int binding = kNoVehicle;
+  // Record tracking's bound: IDM behind the same leaders without a desired speed.
+  IdmParams unbounded = idm;
+  unbounded.v_des = 1e3;
+  unbounded.a_max = std::max(idm.a_max, kTrackingBoundAccel);
+  double tracking_bound = unbounded.a_max;
   const auto follow = [&](int lane, double p) {
     const Neighbour leader = Ahead(lane, p, self);
     if (!leader.exists()) return;
     const double gap = leader.p - p - 0.5 * (leader.length + vehicle->length);
     const double a = IdmAcceleration(vehicle->v, leader.v, gap, idm);
+    tracking_bound =
+        std::min(tracking_bound, IdmAcceleration(vehicle->v, leader.v, gap, unbounded));
     if (a < acceleration) {
       acceleration = a;
       binding = leader.vehicle;
@@ -201,9 +208,17 @@ double TrafficModel::Accelerate(Vehicle* vehicle) {
     follow(vehicle->reach_lane, vehicle->p_reach);
   }
   const LaneInfo& info = lane_info_[vehicle->lane];
-  if (vehicle->from_lane < 0 && info.dead_end) {
+  const bool tracking = vehicle->driver.residual != nullptr && settings_.record_tracking > 0.0 &&
+                        !vehicle->ego_affected;
+  // A tracking driver whose record drives on in this lane towards its end (a late merge) follows
+  // its record there rather than braking for the end: the record shows where it merged. Once the
+  // record is in another lane (the change it waits for has not begun), the end holds it back.
+  const bool end_ahead = vehicle->from_lane < 0 && info.dead_end &&
+                         !(tracking && RecordLane(*vehicle) == vehicle->lane);
+  if (end_ahead) {
     const double gap = info.deadline - vehicle->p - 0.5 * vehicle->length;
     const double a = IdmAcceleration(vehicle->v, 0.0, gap, idm);
+    tracking_bound = std::min(tracking_bound, IdmAcceleration(vehicle->v, 0.0, gap, unbounded));
     if (a < acceleration) {
       acceleration = a;
       binding = kObstacle;
@@ -218,8 +233,9 @@ double TrafficModel::Accelerate(Vehicle* vehicle) {
         vehicle->driver.residual == nullptr || (merger == kEgo && ego_off_record_);
     if (a < acceleration && new_merger) {
       acceleration = a;
-      binding = merger;
+      binding = merger;  // kEgo: the ego is affected below
     }
+    if (new_merger) tracking_bound = std::min(tracking_bound, a);
   }
   // The reaction delay of a calibrated driver: the acceleration perceived `delay` steps ago,
   // unless what it perceives now asks for an emergency braking (driver_calibration.h: the same
@@ -244,7 +260,53 @@ double TrafficModel::Accelerate(Vehicle* vehicle) {
                        -settings_.max_decel, kMaxTrafficAccel);
   }
   vehicle->follows_ego = binding == kEgo;
+  if (vehicle->follows_ego && ego_off_record_) vehicle->ego_affected = true;
+  if (tracking && !vehicle->ego_affected) {
+    vehicle->a = TrackRecord(*vehicle, vehicle->a, tracking_bound);
+  }
   return acceleration;
+}
+
+bool TrafficModel::OnRecord(int vehicle) const {
+  if (vehicle == kNoVehicle || vehicle == kObstacle) return true;
+  if (vehicle == kEgo) return !ego_off_record_;
+  const Vehicle& other = vehicles_[vehicle];
+  if (!other.model) return true;  // replayed
+  const auto recorded = recorded_now_.find(other.track_id);
+  return recorded != recorded_now_.end() &&
+         std::hypot(other.sample.x - recorded->second.x, other.sample.y - recorded->second.y) <=
+             settings_.cascade_deviation;
+}
+
+int TrafficModel::RecordLane(const Vehicle& vehicle) const {
+  const auto recorded = recorded_now_.find(vehicle.track_id);
+  return recorded == recorded_now_.end() ? -1 : recorded->second.lane;
+}
+
+double TrafficModel::TrackRecord(const Vehicle& vehicle, double a, double bound) const {
+  const auto recorded = recorded_now_.find(vehicle.track_id);
+  if (recorded == recorded_now_.end()) return a;  // its record ended (or has not begun)
+  const AgentSample& r = recorded->second;
+  if (r.lane < 0) return a;
+  double p_record = r.p;
+  if (r.lane != vehicle.lane) {
+    // The record is in a neighbour lane (a lane change at another time than recorded): its
+    // position along the vehicle's lane.
+    const bool neighbour = road_.NeighborAt(r.lane, Side::kLeft, r.p) == vehicle.lane ||
+                           road_.NeighborAt(r.lane, Side::kRight, r.p) == vehicle.lane;
+    if (!neighbour) return a;
+    p_record = r.p + Offset(r.lane, r.p, vehicle.lane);
+  }
+  const double error = p_record - vehicle.p;
+  if (std::abs(error) > kMaxTrackingError) return a;
+  // A critically damped pull: position gain w^2, speed gain 2w.
+  const double w = settings_.record_tracking;
+  const double pull = Clamp(w * w * error + 2.0 * w * (std::hypot(r.vx, r.vy) - vehicle.v),
+                            -kMaxTrackingDecel, kMaxTrackingAccel);
+  double tracked = a + pull;
+  // Never more than IDM allows behind the leaders (a pull back may always brake).
+  if (pull > 0.0) tracked = std::min(tracked, std::max(a, bound));
+  return Clamp(tracked, -settings_.max_decel, kMaxTrafficAccel);
 }
 
 double TrafficModel::YieldToMerger(const Vehicle& vehicle, int self, int* merger) const {
@@ -355,7 +417,13 @@ bool TrafficModel::FollowPlan(Vehicle* vehicle) {
     LanePoint point;
     point.p = p + Offset(vehicle->lane, p, change.to_lane);
     if (!(point.p > 0.0 && point.p < road_.lane(change.to_lane).length())) return true;
-    if (!ChangeIsSafe(*vehicle, self, change.to_lane, point)) return true;  // waits
+    // Where the driver and its new leader and follower are where their records are, the change
+    // is the recorded one, as safe as it was (a zipper merge in a queue that ChangeIsSafe's
+    // margins would refuse); elsewhere the simulated traffic decides.
+    const bool as_recorded = OnRecord(self) &&
+                             OnRecord(Ahead(change.to_lane, point.p, self).vehicle) &&
+                             OnRecord(Behind(change.to_lane, point.p, self).vehicle);
+    if (!as_recorded && !ChangeIsSafe(*vehicle, self, change.to_lane, point)) return true;
     StartLaneChange(vehicle, change.to_lane, std::max(2.0, change.duration - late));
     ++planned_changes_;
     ++vehicle->next_plan;

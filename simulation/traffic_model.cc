@@ -115,11 +115,28 @@ void TrafficModel::TakeOver(Vehicle* vehicle) {
   const double w = current.WidthFast(p);
   const Side side = vehicle->d_rate > 0.0 ? Side::kLeft : Side::kRight;
   const double outward = vehicle->d_rate > 0.0 ? d : -d;
-  const std::optional<int> neighbour = road_.NeighborAt(lane, side, p);
+  std::optional<int> neighbour = road_.NeighborAt(lane, side, p);
   const double T_full = vehicle->driver.lane_change_duration;
+  // A calibrated driver whose record is in the middle of a planned change (begun, not yet
+  // crossed) continues it however little it has moved sideways yet: steering back to its lane
+  // centre first would cross seconds after its record did.
+  double T_planned = 0.0;
+  if (vehicle->driver.plan != nullptr && vehicle->next_plan < vehicle->driver.plan->size()) {
+    const RecordedLaneChange& change = (*vehicle->driver.plan)[vehicle->next_plan];
+    const int frame = CurrentFrame();
+    for (const Side toward : {Side::kLeft, Side::kRight}) {
+      if (change.start_frame <= frame && change.from_lane == lane &&
+          road_.NeighborAt(lane, toward, p) == change.to_lane) {
+        neighbour = change.to_lane;
+        T_planned = Clamp((change.cross_frame - frame) * dt_ + 0.5 * change.duration, 1.0,
+                          std::max(1.0, change.duration));
+        ++vehicle->next_plan;
+      }
+    }
+  }
   bool steer = true;
-  if (std::abs(vehicle->d_rate) > kChangingLateralSpeed && outward > 0.25 * w && neighbour &&
-      !lane_info_[*neighbour].shoulder) {
+  if (T_planned > 0.0 || (std::abs(vehicle->d_rate) > kChangingLateralSpeed && outward > 0.25 * w &&
+                          neighbour && !lane_info_[*neighbour].shoulder)) {
     // Mid lane change: continue into the neighbour lane.
     const LanePoint mapped = MapNear(lane, p, d, *neighbour);
     vehicle->from_lane = lane;
@@ -128,7 +145,9 @@ void TrafficModel::TakeOver(Vehicle* vehicle) {
     vehicle->lane = *neighbour;
     vehicle->p = mapped.p;
     vehicle->d = mapped.d;
-    vehicle->T = Clamp(1.8 * std::abs(mapped.d) / std::abs(vehicle->d_rate), 1.0, T_full);
+    vehicle->T = T_planned > 0.0
+                     ? T_planned
+                     : Clamp(1.8 * std::abs(mapped.d) / std::abs(vehicle->d_rate), 1.0, T_full);
   } else if (std::abs(d) > kCentred || std::abs(vehicle->d_rate) > kCentred) {
     vehicle->T = Clamp(2.0 + std::abs(d), 2.0, T_full);
   } else {
@@ -246,7 +265,9 @@ void TrafficModel::HybridTriggers(const EgoSample* ego, const AgentSample* recor
 void TrafficModel::Admit(const std::vector<AgentSample>& recorded) {
   recorded_now_.clear();
   for (Vehicle& vehicle : vehicles_) vehicle.seen = false;
-  const bool keep_recorded = settings_.mode == TrafficMode::kHybrid;  // for the cascade
+  // Hybrid's cascade and record tracking compare with the recorded samples of the frame.
+  const bool keep_recorded =
+      settings_.mode == TrafficMode::kHybrid || settings_.record_tracking > 0.0;
   for (const AgentSample& s : recorded) {
     if (keep_recorded) recorded_now_[s.track_id] = s;
     auto it = index_of_track_.find(s.track_id);

@@ -97,11 +97,16 @@
 // duration) once ChangeIsSafe, and after kPlanPatience of waiting, an aborted change or a lane
 // the plan does not fit, MOBIL decides for the rest of the run. A driver with its residual yields
 // (yielding.h) only to an ego off its record: its record already holds how it yielded to the
-// recorded mergers. fitted: the same without the residual. drawn: parameters drawn per vehicle
-// from the settings' distributions with a generator seeded by (traffic seed, track id) alone --
-// a vehicle gets the same driver whatever the mode, the planner or the other vehicles (paired
-// comparisons), and the runs of an experiment differ the way drivers do; desired speed = the
-// vehicle's recorded mean speed (over its whole track) times a drawn factor; time headway and
+// recorded mergers. With record_tracking (TrafficSettings), a calibrated driver is also pulled
+// towards its recorded position and speed, bounded by IDM behind its leaders, until the ego (off
+// its record) becomes its leader or a merger it yields to; a driver taken over while its record
+// is in a planned change continues that change, and a planned change whose driver, new leader
+// and new follower are all on their records is the recorded one and starts without
+// ChangeIsSafe's margins. fitted: the same without the residual. drawn: parameters drawn per
+// vehicle from the settings' distributions with a generator seeded by (traffic seed, track id)
+// alone -- a vehicle gets the same driver whatever the mode, the planner or the other vehicles
+// (paired comparisons), and the runs of an experiment differ the way drivers do; desired speed =
+// the vehicle's recorded mean speed (over its whole track) times a drawn factor; time headway and
 // politeness drawn; the rest shared. A vehicle without a usable fit gets a drawn driver in every
 // case (counted: drawn_drivers). Politeness, yield deceleration and MOBIL's change duration are
 // always the drawn ones.
@@ -266,6 +271,16 @@ class TrafficModel {
   /// The acceleration with which the driver lets the nearest signalling merger on an adjacent
   /// acceleration lane in (yielding.h), +inf if none; *merger: the merger's vehicle index.
   double YieldToMerger(const Vehicle& vehicle, int self, int* merger) const;
+  /// A calibrated driver's acceleration `a` with the pull towards its record of this frame
+  /// (TrafficSettings::record_tracking), a positive pull at most up to max(a, bound) (IDM behind
+  /// its leaders without a desired speed).
+  double TrackRecord(const Vehicle& vehicle, double a, double bound) const;
+  /// Whether vehicle index `vehicle` (or kEgo) is within cascade_deviation of its record of this
+  /// frame (replayed vehicles, and no vehicle at all, are; with record tracking off, no
+  /// model-driven vehicle is: there are no records to compare with).
+  bool OnRecord(int vehicle) const;
+  /// The lane of the vehicle's recorded sample of this frame, -1 without one.
+  int RecordLane(const Vehicle& vehicle) const;
   void Admit(const std::vector<AgentSample>& recorded);
   /// Whether a vehicle may enter at its recorded entry state: bumper gaps >= d_min in its lane
   /// and, ahead, room to shed its speed at comfortable_decel (model_only: only model-driven

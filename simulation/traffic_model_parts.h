@@ -37,6 +37,17 @@ constexpr double kChangingLateralSpeed = 0.3;  // [m/s]
 constexpr double kPlanPatience = 3.0;  // [s]
 // The largest acceleration of a calibrated driver with its record's residual [m/s^2].
 constexpr double kMaxTrafficAccel = 6.0;
+// Record tracking (TrafficSettings::record_tracking): its largest pull forward [m/s^2], the largest
+// distance from the record it still pulls back from [m] (further, the vehicle's situation is no
+// longer the recorded one), and the acceleration with which the bound behind the leaders is
+// computed (IDM without a desired speed: a fitted a_max at its lower bound would forbid the
+// catching up that the tracking is for) [m/s^2].
+constexpr double kMaxTrackingAccel = 2.0;
+// Its largest pull back [m/s^2]: a record that slows for what the model does not see (a merger
+// let in) must be followed even against a residual fitted where the model braked harder.
+constexpr double kMaxTrackingDecel = 4.0;
+constexpr double kMaxTrackingError = 100.0;
+constexpr double kTrackingBoundAccel = 2.0;
 // The longest reaction delay the perception ring holds [frames].
 constexpr int kMaxDelayFrames = 31;
 
@@ -120,6 +131,8 @@ struct TrafficModel::Vehicle {
   // The calibrated driver's plan: the next recorded lane change, and whether MOBIL took over.
   std::size_t next_plan = 0;
   bool plan_abandoned = false;
+  // The ego (off its record) was its leader or a merger it yielded to: no more record tracking.
+  bool ego_affected = false;
 };
 
 struct TrafficModel::Entry {

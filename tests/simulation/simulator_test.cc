@@ -271,6 +271,10 @@ TEST(SimulatorTrafficTest, SameSeedSameTrafficAnotherSeedOtherDrivers) {
   auto run = [&](std::uint64_t seed) {
     SimulationSettings settings = TrafficSettingsFor(TrafficMode::kReactive, seed);
     settings.replay_recorded_ego = true;
+    // Drawn drivers: the seed draws them. (Calibrated drivers that track their records drive
+    // the same whatever the seed, which only draws what their fit does not: politeness, yield
+    // deceleration.)
+    settings.traffic.drivers = TrafficDrivers::kDrawn;
     return RunClosedLoop(*scenario, settings, Controller(), 1);
   };
   const SimulationTrace a = run(TrafficSeed(1, "scenario2_dense_merge", 0));

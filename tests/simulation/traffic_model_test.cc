@@ -18,6 +18,7 @@
 #include <gtest/gtest.h>
 
 #include "scenarios/scenario.h"
+#include "simulation/driver_calibration.h"
 
 namespace merge {
 namespace {
@@ -320,6 +321,66 @@ TEST(TrafficModelTest, DriversAreDrawnReproduciblyFromTheDistributions) {
   const double mean = sum / n;
   EXPECT_NEAR(mean, settings.desired_speed_factor.mean, 0.005);
   EXPECT_NEAR(std::sqrt(sum_sq / n - mean * mean), settings.desired_speed_factor.sd, 0.005);
+}
+
+// A calibrated driver whose fit is too slow (v_des 23 m/s where its record drives 25 m/s) on a
+// free road, with an ego ahead in its lane or not.
+struct TrackingRun {
+  double final_error = 0.0;  // recorded minus simulated position at the end [m]
+  double min_gap = 1e9;      // bumper gap to the ego [m]
+};
+
+TrackingRun RunRecordTracking(double record_tracking, bool ego_ahead) {
+  const Road road = StraightRoad();
+  TrafficSettings settings = DeterministicReactive();
+  settings.record_tracking = record_tracking;
+  settings.threshold = 100.0;  // no lane changes
+  DriverCalibration calibration;
+  CalibratedDriver fit;
+  fit.track_id = 1;
+  fit.idm = settings.Idm(23.0, 1.2);
+  fit.residual.assign(400, 0.0f);  // with its (zero) residual: drivers: calibrated
+  calibration.drivers.push_back(fit);
+  const std::unordered_map<int, double> mean_speeds{{1, 25.0}};
+  TrafficModel model(road, kDt, settings, 42, &mean_speeds, &calibration, 0);
+  const auto recorded = [](int k) {
+    return std::vector<AgentSample>{Car(1, 0, 100.0 + 25.0 * kDt * k, 25.0)};
+  };
+  // The ego 40 m ahead at 20 m/s, off every record (there is no recorded ego).
+  EgoSample ego{0.0, 145.0, 0.0, 0.0, 20.0, 0.0, 0.0, 0, 145.0, 0.0, 4.5, 2.0};
+  std::vector<AgentSample> agents;
+  model.Start(recorded(0), ego_ahead ? &ego : nullptr, &agents);
+  TrackingRun run;
+  const int steps = 300;  // 12 s
+  for (int k = 0; k < steps; ++k) {
+    const EgoSample now = ego;
+    ego.x += ego.v * kDt;
+    ego.p = ego.x;
+    ego.t += kDt;
+    model.Step(recorded(k + 1), ego_ahead ? &now : nullptr, &agents);
+    const AgentSample* car = Find(agents, 1);
+    EXPECT_NE(car, nullptr);
+    if (car == nullptr) break;
+    EXPECT_TRUE(car->reactive);
+    if (ego_ahead) run.min_gap = std::min(run.min_gap, ego.x - car->x - 4.5);
+    run.final_error = 100.0 + 25.0 * kDt * (k + 1) - car->x;
+  }
+  return run;
+}
+
+// Record tracking (TrafficSettings::record_tracking) holds a driver whose situation is the
+// recorded one on its record where its fitted IDM would drift, never beyond what IDM allows
+// behind its leader, and not at all once the ego (off its record) has become its leader.
+TEST(TrafficModelTest, RecordTrackingHoldsACalibratedDriverOnItsRecordButNotIntoTheEgo) {
+  const TrackingRun drift = RunRecordTracking(0.0, false);
+  EXPECT_GT(drift.final_error, 10.0);  // the too-slow fit falls behind its record
+  const TrackingRun tracked = RunRecordTracking(0.5, false);
+  // A proportional pull against the fit's bias (-0.55 m/s^2 at 25 m/s): 2.2 m behind.
+  EXPECT_LT(std::abs(tracked.final_error), 3.0);
+  // The ego ahead at 20 m/s: the record (25 m/s) would drive into it; the driver follows it.
+  const TrackingRun behind_ego = RunRecordTracking(0.5, true);
+  EXPECT_GT(behind_ego.min_gap, TrafficSettings{}.d_min);
+  EXPECT_GT(behind_ego.final_error, 30.0);
 }
 
 TEST(TrafficModelTest, OverlapsCountOnlyWithAModelDrivenVehicle) {
