@@ -123,11 +123,22 @@ TEST(SuiteSanityTest, ModelDrivenTrafficNeverOverlaps) {
     RunExperiment(config, options);
     const RunsTable table = ReadRunsCsv(dir / mode / "runs.csv");
     ASSERT_EQ(table.rows.size(), config.scenarios.size() * config.planners.size());
+    int human_runs = 0, human_successes = 0;
     for (std::size_t r = 0; r < table.rows.size(); ++r) {
       EXPECT_EQ(table.Number(r, "traffic_collisions"), 0.0)
           << table.Text(r, "planner") << " in " << table.Text(r, "scenario");
       EXPECT_EQ(table.Number(r, "recorded_overlaps"), 0.0)
           << table.Text(r, "planner") << " in " << table.Text(r, "scenario");
+      if (table.Text(r, "planner") == "human") {
+        ++human_runs;
+        human_successes += table.Number(r, "success") == 1.0 ? 1 : 0;
+      }
+    }
+    // Reactive traffic reproduces the recording (issue 33): the recorded human driving its own
+    // path among vehicles model-driven from their first frame succeeds in at least 97 % of the
+    // merges (335 of 341 with record tracking; 87 % of the test split without it).
+    if (human_runs > 0) {
+      EXPECT_GE(human_successes, 0.97 * human_runs) << human_successes << " of " << human_runs;
     }
   }
   std::filesystem::remove_all(dir);
