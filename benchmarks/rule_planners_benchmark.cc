@@ -11,7 +11,6 @@
 
 #include <benchmark/benchmark.h>
 
-#include <filesystem>
 #include <memory>
 #include <string>
 #include <vector>
@@ -21,6 +20,7 @@
 #include "scenarios/scenario.h"
 #include "simulation/simulator.h"
 #include "tests/common/on_ramp.h"
+#include "tests/common/shipped_scenarios.h"
 #include "utilities/seeds.h"
 
 namespace merge {
@@ -64,18 +64,10 @@ BENCHMARK_CAPTURE(BM_RulePlannerCall, idm_mobil, std::string("idm_mobil"))
 BENCHMARK_CAPTURE(BM_RulePlannerCall, pdm_rules, std::string("pdm_rules"))
     ->Unit(benchmark::kMillisecond);
 
-// The shipped scenario i (1..3), loaded once with its drivers' calibration.
+// The shipped scenario i (1..3) with its drivers' calibration, loaded once.
 const LoadedScenario& ShippedScenario(int i) {
   static std::shared_ptr<const LoadedScenario> loaded[4];
-  if (!loaded[i]) {
-    TrafficSettings calibrated;
-    calibrated.mode = TrafficMode::kReactive;
-    RecordingCache recordings;
-    loaded[i] =
-        LoadedScenario::Load(LoadScenario(std::filesystem::path(MERGE_SOURCE_DIR) / "configs" /
-                                          "scenarios" / ("scenario" + std::to_string(i) + ".yaml")),
-                             &recordings, calibrated);
-  }
+  if (!loaded[i]) loaded[i] = testing::LoadShippedScenario(i);
   return *loaded[i];
 }
 

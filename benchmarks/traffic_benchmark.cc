@@ -4,30 +4,23 @@
 // traffic mode (replay is the baseline) and the dense scenario's traffic without an ego.
 #include <benchmark/benchmark.h>
 
-#include <filesystem>
 #include <memory>
 #include <unordered_map>
 #include <vector>
 
 #include "scenarios/scenario.h"
 #include "simulation/simulator.h"
+#include "tests/common/shipped_scenarios.h"
 #include "tests/common/straight_road.h"
 #include "utilities/seeds.h"
 
 namespace merge {
 namespace {
 
+// The shipped scenario i (1..3) with its drivers' calibration, loaded once.
 const LoadedScenario& Scenario(int i) {
   static std::shared_ptr<const LoadedScenario> loaded[4];
-  if (!loaded[i]) {
-    TrafficSettings calibrated;  // the recording's driver calibration comes with it
-    calibrated.mode = TrafficMode::kReactive;
-    RecordingCache recordings;
-    loaded[i] =
-        LoadedScenario::Load(LoadScenario(std::filesystem::path(MERGE_SOURCE_DIR) / "configs" /
-                                          "scenarios" / ("scenario" + std::to_string(i) + ".yaml")),
-                             &recordings, calibrated);
-  }
+  if (!loaded[i]) loaded[i] = testing::LoadShippedScenario(i);
   return *loaded[i];
 }
 

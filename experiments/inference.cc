@@ -23,23 +23,24 @@ Interval WilsonInterval(int successes, int trials, double z) {
   return {std::max(0.0, centre - half), std::min(1.0, centre + half)};
 }
 
+std::uint64_t UniformIndex(std::mt19937_64& generator, std::uint64_t n) {
+  const std::uint64_t limit =
+      std::numeric_limits<std::uint64_t>::max() - std::numeric_limits<std::uint64_t>::max() % n;
+  std::uint64_t draw = generator();
+  while (draw >= limit) draw = generator();
+  return draw % n;
+}
+
 Interval BootstrapMeanInterval(const std::vector<double>& values, std::uint64_t seed,
                                int resamples, double confidence) {
   if (values.empty()) return {};
   if (values.size() == 1) return {values[0], values[0]};
   std::mt19937_64 generator(seed);
   const std::uint64_t n = values.size();
-  // Rejection sampling for an unbiased index in [0, n) from the raw 64-bit output.
-  const std::uint64_t limit = std::numeric_limits<std::uint64_t>::max() -
-                              std::numeric_limits<std::uint64_t>::max() % n;
   std::vector<double> means(static_cast<std::size_t>(resamples));
   for (double& mean : means) {
     double sum = 0.0;
-    for (std::uint64_t i = 0; i < n; ++i) {
-      std::uint64_t draw = generator();
-      while (draw >= limit) draw = generator();
-      sum += values[draw % n];
-    }
+    for (std::uint64_t i = 0; i < n; ++i) sum += values[UniformIndex(generator, n)];
     mean = sum / static_cast<double>(n);
   }
   const double tail = (1.0 - confidence) / 2.0;

@@ -8,6 +8,7 @@
 
 #include <cstdint>
 #include <limits>
+#include <random>
 #include <vector>
 
 namespace merge {
@@ -25,6 +26,10 @@ inline constexpr double kZ95 = 1.959963984540054;
 /// by z (default 95 %). NaN bounds for trials == 0. Throws std::invalid_argument unless
 /// 0 <= successes <= trials.
 Interval WilsonInterval(int successes, int trials, double z = kZ95);
+
+/// An index in [0, n) drawn without bias from the raw 64-bit output of `generator` (rejection
+/// of the top remainder), the same on any machine. n > 0.
+std::uint64_t UniformIndex(std::mt19937_64& generator, std::uint64_t n);
 
 /// Percentile bootstrap interval (Efron & Tibshirani 1993, ch. 13) of the mean of `values`:
 /// `resamples` resamples of size n drawn with replacement from a generator seeded with `seed`,

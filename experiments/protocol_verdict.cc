@@ -183,17 +183,11 @@ ProtocolVerdict JudgeProtocols(const std::vector<ProtocolInput>& protocols,
   // Bootstrap over scenarios: one resample serves every pair of protocols (paired by scenario).
   std::mt19937_64 generator(options.seed);
   const std::uint64_t n = scenarios.size();
-  const std::uint64_t limit =
-      std::numeric_limits<std::uint64_t>::max() - std::numeric_limits<std::uint64_t>::max() % n;
   const std::size_t pairs = protocols.size() * (protocols.size() - 1) / 2;
   std::vector<std::vector<double>> taus(pairs), taus_success(pairs);
   std::vector<std::string> resample(scenarios.size());
   for (int b = 0; b < options.bootstrap_resamples; ++b) {
-    for (std::string& scenario : resample) {
-      std::uint64_t draw = generator();
-      while (draw >= limit) draw = generator();
-      scenario = scenarios[draw % n];
-    }
+    for (std::string& scenario : resample) scenario = scenarios[UniformIndex(generator, n)];
     std::vector<std::vector<double>> resampled, resampled_success;
     for (std::size_t p = 0; p < protocols.size(); ++p) {
       resampled.push_back(FailureRates(counts[p], variants, resample));

@@ -131,6 +131,7 @@ void TrafficModel::TakeOver(Vehicle* vehicle) {
         T_planned = Clamp((change.cross_frame - frame) * dt_ + 0.5 * change.duration, 1.0,
                           std::max(1.0, change.duration));
         ++vehicle->next_plan;
+        break;
       }
     }
   }
